@@ -1,0 +1,337 @@
+//! `[scenario]`: the world of an experiment as it reads in TOML (SPEC sections 9 and 10).
+
+use std::fmt;
+use std::sync::Arc;
+
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use serde::{Deserialize, Serialize, Serializer};
+
+use seek_bayes::ObservationModel;
+use seek_core::{Cell, Connectivity, Grid, Motion};
+use seek_field::{FieldSpec, SensorSpec};
+use seek_sim::{InitialMeasurement, Placement, Scenario, SourcePlacement};
+
+use super::Problem;
+
+/// Where the source is: `[x, y]`, `"uniform"` or `"posterior"` (`scenario.source`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SourceParam {
+    /// A given cell.
+    Cell([usize; 2]),
+    /// Uniform over the cells `min_start_distance` allows.
+    #[default]
+    Uniform,
+    /// Drawn from the belief after the first measurement (SPEC section 10).
+    Posterior,
+}
+
+/// Where the robot starts: `[x, y]`, `"uniform"` or `"center"` (`scenario.start`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StartParam {
+    /// A given cell.
+    Cell([usize; 2]),
+    /// Uniform over the grid (subject to `min_start_distance`).
+    #[default]
+    Uniform,
+    /// The centre cell `(W / 2, H / 2)`.
+    Center,
+}
+
+/// How the first measurement is obtained (`scenario.initial_measurement`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialMeasurementParam {
+    /// Drawn from the sensor like every other.
+    #[default]
+    Sampled,
+    /// Conditioned on at least one hit (SPEC section 10).
+    Positive,
+}
+
+/// A cell `[x, y]` or one of a few words; shared by [`SourceParam`] and [`StartParam`].
+enum CellOrWord {
+    Cell([usize; 2]),
+    Word(String),
+}
+
+struct CellOrWordVisitor(&'static str);
+
+impl<'de> Visitor<'de> for CellOrWordVisitor {
+    type Value = CellOrWord;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "a cell [x, y] or {}", self.0)
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<CellOrWord, E> {
+        Ok(CellOrWord::Word(v.to_owned()))
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<CellOrWord, A::Error> {
+        let x = seq
+            .next_element::<usize>()?
+            .ok_or_else(|| de::Error::invalid_length(0, &self))?;
+        let y = seq
+            .next_element::<usize>()?
+            .ok_or_else(|| de::Error::invalid_length(1, &self))?;
+        if seq.next_element::<de::IgnoredAny>()?.is_some() {
+            return Err(de::Error::invalid_length(3, &self));
+        }
+        Ok(CellOrWord::Cell([x, y]))
+    }
+}
+
+impl<'de> Deserialize<'de> for SourceParam {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        const WORDS: &str = "\"uniform\" or \"posterior\"";
+        match d.deserialize_any(CellOrWordVisitor(WORDS))? {
+            CellOrWord::Cell(c) => Ok(Self::Cell(c)),
+            CellOrWord::Word(w) if w == "uniform" => Ok(Self::Uniform),
+            CellOrWord::Word(w) if w == "posterior" => Ok(Self::Posterior),
+            CellOrWord::Word(w) => Err(de::Error::invalid_value(
+                de::Unexpected::Str(&w),
+                &CellOrWordVisitor(WORDS),
+            )),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for StartParam {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        const WORDS: &str = "\"uniform\" or \"center\"";
+        match d.deserialize_any(CellOrWordVisitor(WORDS))? {
+            CellOrWord::Cell(c) => Ok(Self::Cell(c)),
+            CellOrWord::Word(w) if w == "uniform" => Ok(Self::Uniform),
+            CellOrWord::Word(w) if w == "center" => Ok(Self::Center),
+            CellOrWord::Word(w) => Err(de::Error::invalid_value(
+                de::Unexpected::Str(&w),
+                &CellOrWordVisitor(WORDS),
+            )),
+        }
+    }
+}
+
+impl Serialize for SourceParam {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Cell(c) => c.serialize(s),
+            Self::Uniform => s.serialize_str("uniform"),
+            Self::Posterior => s.serialize_str("posterior"),
+        }
+    }
+}
+
+impl Serialize for StartParam {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Cell(c) => c.serialize(s),
+            Self::Uniform => s.serialize_str("uniform"),
+            Self::Center => s.serialize_str("center"),
+        }
+    }
+}
+
+mod defaults {
+    use seek_core::Connectivity;
+
+    pub(super) fn connectivity() -> Connectivity {
+        Connectivity::Four
+    }
+    pub(super) fn one() -> f64 {
+        1.0
+    }
+    pub(super) fn max_time() -> f64 {
+        20_000.0
+    }
+    pub(super) fn yes() -> bool {
+        true
+    }
+}
+
+/// The `[scenario]` table (SPEC sections 9 and 10). Defaults are SPEC section 1's; only
+/// `grid` is required.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioParams {
+    /// The scenario's name in every output; in a sweep, generated from the swept values when
+    /// not given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    /// `[W, H]`.
+    pub grid: [usize; 2],
+    /// Where the source is.
+    #[serde(default)]
+    pub source: SourceParam,
+    /// Where the robot starts.
+    #[serde(default)]
+    pub start: StartParam,
+    /// Least Euclidean distance between start and source in uniform draws.
+    #[serde(default)]
+    pub min_start_distance: f64,
+    /// 4 or 8.
+    #[serde(default = "defaults::connectivity")]
+    pub connectivity: Connectivity,
+    /// Seconds per step, stays included.
+    #[serde(default = "defaults::one")]
+    pub move_time: f64,
+    /// Simulated seconds after which an episode fails.
+    #[serde(default = "defaults::max_time")]
+    pub max_time: f64,
+    /// Steps after which an episode fails (default `max_time / move_time`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps: Option<usize>,
+    /// Probability of finding the source on arriving in its cell.
+    #[serde(default = "defaults::one")]
+    pub detection: f64,
+    /// Whether staying in place is a step.
+    #[serde(default = "defaults::yes")]
+    pub stay: bool,
+    /// How the first measurement is obtained.
+    #[serde(default)]
+    pub initial_measurement: InitialMeasurementParam,
+    /// `[scenario.field]`.
+    #[serde(default)]
+    pub field: FieldSpec,
+    /// `[scenario.sensor]`.
+    #[serde(default)]
+    pub sensor: SensorSpec,
+}
+
+/// `message` without a leading `name ` (the lower crates' messages start with the
+/// parameter's name, which the configuration error already shows as its key).
+fn without_name(message: &str, name: &str) -> String {
+    message
+        .strip_prefix(name)
+        .and_then(|m| m.strip_prefix(' '))
+        .unwrap_or(message)
+        .to_owned()
+}
+
+/// The configuration key of a field or sensor parameter error (`wind[0]` is `wind`).
+fn parameter_problem(table: &str, e: &seek_field::Error) -> Problem {
+    let message = e.to_string();
+    let name = match e {
+        seek_field::Error::NotPositive { name, .. } | seek_field::Error::NotFinite { name, .. } => {
+            Some(name.split('[').next().unwrap_or(name))
+        }
+        seek_field::Error::Categories(_) => Some("categories"),
+        seek_field::Error::ShortPlume { .. } => Some("sensor_size"),
+        _ => None,
+    };
+    match name {
+        Some(n) => Problem::new(format!("{table}.{n}"), without_name(&message, n)),
+        None => Problem::new(table, message),
+    }
+}
+
+impl ScenarioParams {
+    /// Builds the models and checks every parameter once, into the simulator's [`Scenario`].
+    ///
+    /// # Errors
+    /// A [`Problem`] naming the offending `scenario.*` key.
+    pub(crate) fn validate(&self) -> Result<Scenario, Problem> {
+        let [w, h] = self.grid;
+        let grid = Grid::new(w, h).map_err(|e| Problem::new("scenario.grid", e.to_string()))?;
+        let field = self
+            .field
+            .build()
+            .map_err(|e| parameter_problem("scenario.field", &e))?;
+        let sensor = self
+            .sensor
+            .build()
+            .map_err(|e| parameter_problem("scenario.sensor", &e))?;
+        let model = ObservationModel::new(grid, field, sensor)
+            .map_err(|e| Problem::new("scenario.field", e.to_string()))?;
+        let cell = |[x, y]: [usize; 2]| Cell::new(x, y);
+        let mut builder = Scenario::new(Arc::new(model), Motion::new(self.connectivity, self.stay))
+            .with_source(match self.source {
+                SourceParam::Cell(c) => SourcePlacement::Cell(cell(c)),
+                SourceParam::Uniform => SourcePlacement::Uniform,
+                SourceParam::Posterior => SourcePlacement::Posterior,
+            })
+            .with_start(match self.start {
+                StartParam::Cell(c) => Placement::Cell(cell(c)),
+                StartParam::Uniform => Placement::Uniform,
+                StartParam::Center => Placement::Center,
+            })
+            .with_min_start_distance(self.min_start_distance)
+            .with_move_time(self.move_time)
+            .with_max_time(self.max_time)
+            .with_detection(self.detection)
+            .with_initial_measurement(match self.initial_measurement {
+                InitialMeasurementParam::Sampled => InitialMeasurement::Sampled,
+                InitialMeasurementParam::Positive => InitialMeasurement::Positive,
+            });
+        if let Some(n) = self.max_steps {
+            builder = builder.with_max_steps(n);
+        }
+        builder.validate().map_err(|e| match e {
+            seek_sim::Error::Parameter { key, expected, .. } => Problem::new(key, expected),
+            other => Problem::new("scenario", other.to_string()),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn placements_parse_from_cells_and_words() {
+        #[derive(Deserialize)]
+        struct T {
+            s: SourceParam,
+            t: StartParam,
+        }
+        let v: T = toml::from_str("s = [1, 2]\nt = \"center\"").unwrap();
+        assert_eq!((v.s, v.t), (SourceParam::Cell([1, 2]), StartParam::Center));
+        let v: T = toml::from_str("s = \"posterior\"\nt = [3, 4]").unwrap();
+        assert_eq!(
+            (v.s, v.t),
+            (SourceParam::Posterior, StartParam::Cell([3, 4]))
+        );
+        let e = toml::from_str::<T>("s = \"center\"\nt = [3, 4]")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("\"uniform\" or \"posterior\""), "{e}");
+        assert!(toml::from_str::<T>("s = [1, 2, 3]\nt = [3, 4]").is_err());
+        assert!(toml::from_str::<T>("s = [1]\nt = [3, 4]").is_err());
+        assert!(toml::from_str::<T>("s = [-1, 2]\nt = [3, 4]").is_err());
+    }
+
+    #[test]
+    fn defaults_are_spec_section_1() {
+        let p: ScenarioParams = toml::from_str("grid = [11, 9]").unwrap();
+        assert_eq!(p.connectivity, Connectivity::Four);
+        assert_eq!((p.move_time, p.max_time, p.detection), (1.0, 20_000.0, 1.0));
+        assert!(p.stay);
+        assert_eq!(p.sensor.dt(), 5.0);
+        let s = p.validate().unwrap();
+        assert_eq!(s.max_steps(), 20_000);
+    }
+
+    #[test]
+    fn validation_names_the_key() {
+        let mut p: ScenarioParams = toml::from_str("grid = [11, 9]\nstart = [11, 0]").unwrap();
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.key, "scenario.start");
+        assert!(e.message.contains("11 x 9"), "{}", e.message);
+        p.start = StartParam::Center;
+        p.field = toml::from_str("model = \"plume\"\ndiffusivity = -1.0").unwrap();
+        let e = p.validate().unwrap_err();
+        assert_eq!(
+            (e.key.as_str(), e.message.as_str()),
+            ("scenario.field.diffusivity", "must be > 0, got -1")
+        );
+        p.field = FieldSpec::default();
+        p.sensor = SensorSpec::Truncated {
+            dt: 1.0,
+            categories: 1,
+        };
+        assert_eq!(p.validate().unwrap_err().key, "scenario.sensor.categories");
+        p.sensor = SensorSpec::default();
+        p.grid = [0, 3];
+        assert_eq!(p.validate().unwrap_err().key, "scenario.grid");
+    }
+}

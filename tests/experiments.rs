@@ -1,0 +1,1 @@
+//! Cross-crate integration tests (filled in below).
