@@ -267,6 +267,67 @@ pub fn write_experiment(dir: &Path, resolved: &Value) -> Result<()> {
 mod tests {
     use super::*;
 
+    fn record(episode: u64) -> EpisodeRecord {
+        EpisodeRecord {
+            scenario: "s".into(),
+            policy: "p".into(),
+            episode,
+            seed: 1,
+            trajectory_length: 3,
+            moves: 2,
+            measurements: 1,
+            search_time: 8.0,
+            found: true,
+            final_entropy: 0.1,
+            wall_us: 5,
+            start: seek_core::Cell::new(0, 0),
+            source: seek_core::Cell::new(1, 1),
+            world_seed: 2,
+            run_seed: 3,
+        }
+    }
+
+    #[test]
+    fn a_torn_last_line_is_dropped_and_cut() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(EPISODES);
+        assert!(
+            read_episodes(&path, true).unwrap().is_empty(),
+            "no file, no records"
+        );
+        let mut log = EpisodeLog::open(&path).unwrap();
+        log.append(&record(0)).unwrap();
+        log.append(&record(1)).unwrap();
+        let good = fs::read(&path).unwrap();
+        let mut torn = good.clone();
+        torn.extend_from_slice(b"{\"scenario\":\"s\",\"pol");
+        fs::write(&path, &torn).unwrap();
+        assert_eq!(read_episodes(&path, false).unwrap(), [record(0), record(1)]);
+        assert_eq!(fs::read(&path).unwrap(), torn, "left alone without repair");
+        assert_eq!(read_episodes(&path, true).unwrap().len(), 2);
+        assert_eq!(fs::read(&path).unwrap(), good, "cut with repair");
+        // A bad line that is not the last is an error naming it.
+        let mut bad = b"garbage\n".to_vec();
+        bad.extend_from_slice(&good);
+        fs::write(&path, &bad).unwrap();
+        let e = read_episodes(&path, true).unwrap_err().to_string();
+        assert!(e.ends_with(":1: not an episode record"), "{e}");
+    }
+
+    #[test]
+    fn atomic_writes_replace_whole_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.csv");
+        write_atomic(&path, b"one").unwrap();
+        write_atomic(&path, b"two").unwrap();
+        assert_eq!(fs::read(&path).unwrap(), b"two");
+        assert_eq!(
+            fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "no temporary left"
+        );
+    }
+
     #[test]
     fn differences_are_located() {
         let a = serde_json::json!({"name": "x", "variants": [{"episodes": 3}]});

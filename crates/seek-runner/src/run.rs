@@ -306,7 +306,110 @@ pub fn run_experiment(
 
 #[cfg(test)]
 mod tests {
+    use serde::Deserialize;
+
+    use seek_core::Cell;
+    use seek_policy::{Plan, Policy, SearchState};
+
     use super::*;
+    use crate::registry::build_from;
+    use crate::{Overrides, Registry, parse_experiment};
+
+    /// Goes east, three steps per measurement.
+    #[derive(Debug)]
+    struct East;
+
+    impl Policy for East {
+        fn plan(&self, s: &SearchState<'_>, _: &mut dyn rand::Rng) -> seek_policy::Result<Plan> {
+            let w = s.model.grid().width();
+            let mut at = s.robot;
+            let steps = (0..3)
+                .map(|_| {
+                    at = Cell::new((at.x + 1).min(w - 1), at.y);
+                    at
+                })
+                .collect();
+            Ok(Plan::new(steps))
+        }
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct NoParams {}
+
+    fn east() -> Registry {
+        Registry::empty().with("east", |t| {
+            build_from(t, |_: NoParams| Ok::<_, String>(East))
+        })
+    }
+
+    /// Source 7 cells east of the start, 3 steps per measurement: measurements at x = 0, 3,
+    /// 6 and the 7th step finds the source, so 7 steps, 3 measurements and a search time of
+    /// 7 * 2 s + 3 * 4 s = 26 s with `move_time = 2` and `dt = 4`; every episode is the same.
+    #[test]
+    fn metrics_and_summary_of_a_hand_made_episode() {
+        let text = r#"
+name = "east"
+episodes = 3
+seed = 1
+[scenario]
+grid = [10, 3]
+start = [0, 1]
+source = [7, 1]
+move_time = 2.0
+[scenario.sensor]
+model = "poisson"
+dt = 4.0
+[policies.east]
+kind = "east"
+"#;
+        let experiment =
+            parse_experiment(text, "east.toml", Overrides::default(), &east()).unwrap();
+        let r = run_job(&experiment, experiment.jobs()[1]).unwrap();
+        assert!(r.found);
+        assert_eq!((r.trajectory_length, r.moves, r.measurements), (7, 7, 3));
+        assert_eq!(r.search_time, 26.0);
+        assert_eq!((r.start, r.source), (Cell::new(0, 1), Cell::new(7, 1)));
+        assert_eq!(
+            (r.scenario.as_str(), r.policy.as_str(), r.episode),
+            ("default", "east", 1)
+        );
+
+        let out = tempfile::tempdir().unwrap();
+        let options = RunOptions {
+            out: out.path().to_owned(),
+            threads: Some(2),
+            ..RunOptions::default()
+        };
+        let report = run_experiment(&experiment, &options, &mut ()).unwrap();
+        assert_eq!((report.total, report.ran, report.skipped), (3, 3, 0));
+        let row = &report.summary.rows[0];
+        assert_eq!((row.episodes, row.found, row.found_rate), (3, 3, Some(1.0)));
+        let t = row.search_time.unwrap();
+        assert_eq!((t.mean, t.ci95), (26.0, Some(0.0)));
+        let csv = std::fs::read_to_string(report.dir.join("summary.csv")).unwrap();
+        assert!(csv.starts_with("scenario,policy,episodes,found,found_rate,trajectory_length_mean,trajectory_length_ci95,"));
+        assert!(
+            csv.contains("\ndefault,east,3,3,1,7,0,7,0,3,0,26,0,"),
+            "{csv}"
+        );
+        // The same folder again: refused without --resume, a no-op with it.
+        assert!(matches!(
+            run_experiment(&experiment, &options, &mut ()),
+            Err(Error::Usage(_))
+        ));
+        let again = run_experiment(
+            &experiment,
+            &RunOptions {
+                resume: true,
+                ..options.clone()
+            },
+            &mut (),
+        )
+        .unwrap();
+        assert_eq!((again.ran, again.skipped), (0, 3));
+        assert_eq!(again.summary, report.summary);
+    }
 
     #[test]
     fn shards_parse_and_partition() {

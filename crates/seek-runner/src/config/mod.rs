@@ -402,6 +402,7 @@ pub fn parse_experiment(
     let mut variants = Vec::with_capacity(raws.len());
     let mut first: Option<VariantParams> = None;
     for mut raw in raws {
+        default_models(&mut raw.table);
         if let Some(n) = overrides.episodes {
             raw.table
                 .insert("episodes".into(), Value::Integer(clamp_i64(n)));
@@ -423,6 +424,27 @@ pub fn parse_experiment(
     Ok(Experiment::new(first.name, seed, variants))
 }
 
+/// The `model` of a default spec (`"plume"`, `"poisson"`).
+fn default_model<T: serde::Serialize + Default>() -> Option<Value> {
+    Value::try_from(T::default()).ok()?.get("model").cloned()
+}
+
+/// A `[scenario.field]` or `[scenario.sensor]` table without `model` is of the default
+/// model, as a missing table is: so a sweep over `scenario.field.wind` needs no field table.
+fn default_models(table: &mut Table) {
+    let Some(Value::Table(scenario)) = table.get_mut("scenario") else {
+        return;
+    };
+    for (key, model) in [
+        ("field", default_model::<seek_field::FieldSpec>()),
+        ("sensor", default_model::<seek_field::SensorSpec>()),
+    ] {
+        if let (Some(Value::Table(t)), Some(m)) = (scenario.get_mut(key), model) {
+            t.entry("model").or_insert(m);
+        }
+    }
+}
+
 fn clamp_i64(n: u64) -> i64 {
     i64::try_from(n).unwrap_or(i64::MAX)
 }
@@ -438,4 +460,212 @@ pub fn load_experiment(
 ) -> Result<Experiment> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     parse_experiment(&text, &path.display().to_string(), overrides, registry)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::registry::build_from;
+
+    #[derive(Debug)]
+    struct Still;
+
+    impl seek_policy::Policy for Still {
+        fn plan(
+            &self,
+            s: &seek_policy::SearchState<'_>,
+            _: &mut dyn rand::Rng,
+        ) -> seek_policy::Result<seek_policy::Plan> {
+            Ok(seek_policy::Plan::new(vec![s.robot]))
+        }
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct StillParams {
+        #[serde(default)]
+        alpha: f64,
+    }
+
+    fn registry() -> Registry {
+        Registry::empty().with("still", |t| {
+            build_from(t, |p: StillParams| {
+                if (0.0..=1.0).contains(&p.alpha) {
+                    Ok(Still)
+                } else {
+                    Err(format!("alpha must be in [0, 1], got {}", p.alpha))
+                }
+            })
+        })
+    }
+
+    const BASE: &str = r#"name = "t"
+episodes = 2
+seed = 5
+
+[scenario]
+grid = [9, 7]
+start = [0, 0]
+source = [8, 6]
+
+[scenario.field]
+model = "plume"
+wind = [0.0, 0.0]
+
+[policies.a]
+kind = "still"
+
+[policies.b]
+kind = "still"
+alpha = 0.5
+"#;
+
+    fn parse(text: &str) -> Result<Experiment> {
+        parse_experiment(text, "t.toml", Overrides::default(), &registry())
+    }
+
+    fn config_error(text: &str) -> ConfigError {
+        match parse(text) {
+            Err(Error::Config(e)) => *e,
+            other => panic!("expected a configuration error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_plain_configuration_has_one_default_variant() {
+        let e = parse(BASE).unwrap();
+        assert_eq!((e.name.as_str(), e.seed), ("t", 5));
+        assert_eq!(e.variants.len(), 1);
+        let v = &e.variants[0];
+        assert_eq!((v.label.as_str(), v.episodes), ("default", 2));
+        let names: Vec<&str> = v.policies.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(names, ["a", "b"], "policies keep the file's order");
+        assert_eq!(e.jobs().len(), 4);
+        assert_eq!(v.scenario.model().grid().width(), 9);
+    }
+
+    #[test]
+    fn overrides_replace_episodes_and_seed() {
+        let o = Overrides {
+            episodes: Some(7),
+            seed: Some(u64::MAX),
+        };
+        let e = parse_experiment(BASE, "t.toml", o, &registry()).unwrap();
+        assert_eq!((e.variants[0].episodes, e.seed), (7, u64::MAX));
+    }
+
+    #[test]
+    fn sweeps_make_labelled_variants() {
+        let text = format!(
+            "{BASE}\n[sweep]\n\"scenario.field.wind\" = [[0.0, 0.0], [0.0, 1.0]]\n\"policies.b.alpha\" = [0.1, 0.9]\n"
+        );
+        let e = parse(&text).unwrap();
+        let labels: Vec<&str> = e.variants.iter().map(|v| v.label.as_str()).collect();
+        assert_eq!(
+            labels,
+            [
+                "wind=[0,0] alpha=0.1",
+                "wind=[0,0] alpha=0.9",
+                "wind=[0,1] alpha=0.1",
+                "wind=[0,1] alpha=0.9"
+            ]
+        );
+        assert_eq!(
+            e.variants[3].policies[1].params["alpha"].as_float(),
+            Some(0.9)
+        );
+        let resolved = e.resolved();
+        assert_eq!(resolved["variants"][2]["label"], "wind=[0,1] alpha=0.1");
+        assert_eq!(
+            resolved["variants"][2]["scenario"]["field"]["wind"],
+            serde_json::json!([0.0, 1.0])
+        );
+        let layout = crate::Layout::from_resolved(&resolved).unwrap();
+        assert_eq!(layout, e.layout());
+    }
+
+    #[test]
+    fn errors_name_file_line_key_and_value() {
+        let e = config_error(&BASE.replace("grid = [9, 7]", "grid = [9, 7]\ncolour = 3"));
+        assert_eq!(
+            (e.line, e.key.as_deref(), e.value.as_deref()),
+            (Some(7), Some("scenario.colour"), Some("3"))
+        );
+        assert!(
+            e.to_string()
+                .starts_with("t.toml:7: scenario.colour = 3: unknown field")
+        );
+        let e = config_error(&BASE.replace("episodes = 2", "episodes = \"two\""));
+        assert_eq!((e.line, e.key.as_deref()), (Some(2), Some("episodes")));
+        assert!(e.message.contains("invalid type"), "{}", e.message);
+        let e = config_error(&BASE.replace("start = [0, 0]", "start = [9, 0]"));
+        assert_eq!(
+            e.to_string(),
+            "t.toml:7: scenario.start = [9, 0]: must be a cell of the 9 x 7 grid"
+        );
+        let e = config_error(&BASE.replace("alpha = 0.5", "alpha = 2"));
+        assert_eq!(
+            e.to_string(),
+            "t.toml:19: policies.b.alpha = 2: must be in [0, 1], got 2"
+        );
+        let e = config_error(&BASE.replace("wind = [0.0, 0.0]", "wind = [0.0, \"x\"]"));
+        assert_eq!(
+            (e.line, e.key.as_deref()),
+            (Some(12), Some("scenario.field.wind"))
+        );
+        let e = config_error(&BASE.replace("kind = \"still\"\n\n", "kind = \"walk\"\n\n"));
+        assert_eq!(e.key.as_deref(), Some("policies.a.kind"));
+        assert!(e.message.contains("known kinds: still"));
+        let e = config_error(&BASE.replace("name = \"t\"", "name = \"../t\""));
+        assert_eq!(e.key.as_deref(), Some("name"));
+    }
+
+    #[test]
+    fn errors_in_swept_values_point_into_the_sweep() {
+        let text = format!("{BASE}\n[sweep]\n\"scenario.start\" = [\n  [0, 1],\n  [0, 99],\n]\n");
+        let e = config_error(&text);
+        assert_eq!(e.key.as_deref(), Some("scenario.start"));
+        assert_eq!(e.value.as_deref(), Some("[0, 99]"));
+        assert_eq!(e.line, Some(24), "the line of the second element: {e}");
+        let text = format!(
+            "{BASE}\n[sweep]\nscenario = [\n  {{ label = \"x\" }},\n  {{ label = \"y\", field = {{ lifetime = -1.0 }} }},\n]\n"
+        );
+        let e = config_error(&text);
+        assert_eq!(e.key.as_deref(), Some("scenario.field.lifetime"));
+        assert_eq!(e.line, Some(24), "{e}");
+        // A base value merged under a swept table is found in the base.
+        let text = format!(
+            "{}\n[sweep]\nscenario = [{{ label = \"x\" }}, {{ label = \"y\" }}]\n",
+            BASE.replace("[9, 7]", "[0, 7]")
+        );
+        let e = config_error(&text);
+        assert_eq!((e.key.as_deref(), e.line), (Some("scenario.grid"), Some(6)));
+    }
+
+    #[test]
+    fn field_and_sensor_tables_default_their_model() {
+        let text = format!("{BASE}\n[sweep]\n\"scenario.sensor.dt\" = [1.0, 2.0]\n")
+            .replace("model = \"plume\"\n", "");
+        let e = parse(&text).unwrap();
+        assert_eq!(
+            e.variants[1].params.sensor,
+            seek_field::SensorSpec::Poisson { dt: 2.0 }
+        );
+        assert!(matches!(
+            e.variants[0].params.field,
+            seek_field::FieldSpec::Plume(_)
+        ));
+    }
+
+    #[test]
+    fn missing_pieces_are_named() {
+        let e = config_error(&BASE.replace("seed = 5\n", ""));
+        assert_eq!(e.key.as_deref(), Some("seed"));
+        assert!(e.message.contains("missing"), "{e}");
+        let no_policies = BASE.split("[policies.a]").next().unwrap();
+        let e = config_error(no_policies);
+        assert_eq!(e.key.as_deref(), Some("policies"));
+        let e = config_error(&BASE.replace("[policies.b]\nkind = \"still\"\n", "[policies.b]\n"));
+        assert_eq!(e.key.as_deref(), Some("policies.b.kind"));
+    }
 }
