@@ -157,9 +157,20 @@ impl Bar {
         let bar = ProgressBar::with_draw_target(Some(0), target);
         bar.set_style(
             ProgressStyle::with_template(
-                "{bar:40.cyan/blue} {pos}/{len} episodes  {per_sec}  {elapsed_precise} elapsed, ETA {eta_precise}",
+                "{bar:40.cyan/blue} {pos}/{len} episodes  {rate}  {elapsed_precise} elapsed, ETA {eta_precise}",
             )
-            .expect("a valid template"),
+            .expect("a valid template")
+            .with_key(
+                "rate",
+                |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let r = state.per_sec();
+                    let _ = if r >= 10.0 {
+                        write!(w, "{r:.0} episodes/s")
+                    } else {
+                        write!(w, "{r:.2} episodes/s")
+                    };
+                },
+            ),
         );
         Self { bar }
     }
