@@ -409,7 +409,7 @@ fn draw<DB: DrawingBackend>(
 }
 
 /// Draws `series` over the field of the first one's source into `PREFIX.svg` and
-/// `PREFIX.png`; returns the two paths.
+/// `PREFIX.png` (the suffixes appended to `prefix`); returns the two paths.
 ///
 /// # Errors
 /// No series, series of different grids, fields or sources, or a file that cannot be
@@ -453,8 +453,12 @@ pub fn plot_traces(
     if let Some(dir) = prefix.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    let svg = prefix.with_extension("svg");
-    let png = prefix.with_extension("png");
+    let with = |ext: &str| {
+        let mut p = prefix.as_os_str().to_owned();
+        p.push(ext);
+        PathBuf::from(p)
+    };
+    let (svg, png) = (with(".svg"), with(".png"));
     {
         let root = SVGBackend::new(&svg, (width, height)).into_drawing_area();
         draw(&root, series, &map, &title, options.log_scale)?;
