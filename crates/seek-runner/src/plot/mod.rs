@@ -287,6 +287,7 @@ fn draw<DB: DrawingBackend>(
         .draw()
         .map_err(plot_error)?;
 
+    // Every line first, then every trace's measurement points over the lines.
     for s in series {
         let colour = s.colour;
         let points: Vec<(f64, f64)> = s.trace.path.iter().map(|&c| centre(c)).collect();
@@ -302,11 +303,14 @@ fn draw<DB: DrawingBackend>(
                     + PathElement::new(vec![(0, 0), (24, 0)], colour.stroke_width(3))
                     + Circle::new((12, 0), 4, colour.filled())
             });
+    }
+    for s in series {
+        let colour = s.colour;
         chart
             .draw_series(s.trace.measurements.iter().map(|m| {
                 EmptyElement::at(centre(m.cell))
-                    + Circle::new((0, 0), 5, colour.filled())
-                    + Circle::new((0, 0), 5, WHITE.stroke_width(1))
+                    + Circle::new((0, 0), 4, colour.filled())
+                    + Circle::new((0, 0), 4, WHITE.stroke_width(1))
             }))
             .map_err(plot_error)?;
     }
@@ -397,7 +401,8 @@ fn draw<DB: DrawingBackend>(
         .label_style(("sans-serif", 16))
         .y_label_formatter(&|v| {
             if log_scale {
-                format!("{v:.1}")
+                let s = format!("{v:.1}");
+                if s == "-0.0" { "0.0".to_owned() } else { s }
             } else {
                 format!("{v:.2e}")
             }
