@@ -21,7 +21,11 @@ use seek_runner::{
 
 /// Bayesian source seeking experiments.
 #[derive(Debug, Parser)]
-#[command(name = "seek", version, about, long_about = None)]
+#[command(
+    name = "seek",
+    version,
+    about = "Bayesian source seeking experiments: run configurations, merge shards, trace and plot episodes"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -55,8 +59,8 @@ struct RunArgs {
     #[arg(long, value_name = "S")]
     seed: Option<u64>,
     /// Worker threads (default: one per core).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-    threads: Option<u64>,
+    #[arg(long, value_name = "N", value_parser = at_least_one)]
+    threads: Option<usize>,
     /// Continue the run in the output folder, skipping the episodes it has.
     #[arg(long)]
     resume: bool,
@@ -140,6 +144,14 @@ struct PlotArgs {
 struct CheckArgs {
     /// The configuration (TOML).
     config: PathBuf,
+}
+
+/// A count of at least one.
+fn at_least_one(s: &str) -> std::result::Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("must be a whole number >= 1, got {s}")),
+    }
 }
 
 /// The progress bar on stderr: episodes done, rate, time left.
@@ -372,7 +384,27 @@ fn check(args: CheckArgs) -> Result<()> {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e)
+            if matches!(
+                e.kind(),
+                clap::error::ErrorKind::DisplayHelp
+                    | clap::error::ErrorKind::DisplayVersion
+                    | clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) =>
+        {
+            e.exit()
+        }
+        Err(e) => {
+            // One line, like every other error: clap's first line, without its usage block.
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or_default();
+            let first = first.strip_prefix("error: ").unwrap_or(first);
+            eprintln!("seek: error: {first} (see seek --help)");
+            return ExitCode::from(2);
+        }
+    };
     let result = match cli.command {
         Command::Run(a) => run(a),
         Command::Merge(a) => merge(a),
