@@ -209,9 +209,7 @@ fn run(args: RunArgs) -> Result<()> {
     let experiment = load_experiment(&args.config, overrides(args.episodes, args.seed), &registry)?;
     let options = RunOptions {
         out: args.out.clone(),
-        threads: args
-            .threads
-            .map(|t| usize::try_from(t).unwrap_or(usize::MAX)),
+        threads: args.threads,
         resume: args.resume,
         shard,
     };
