@@ -43,8 +43,10 @@ start = "uniform"
 min_start_distance = 4.0
 max_time = 1000.0
 
-[policies.map]
-kind = "scaffold-map"
+[policies.blmpc]
+kind = "blmpc"
+solver = "bounded"
+node_limit = 20000
 
 [policies.map-2]
 kind = "scaffold-map"

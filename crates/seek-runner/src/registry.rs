@@ -39,9 +39,11 @@ impl Registry {
     /// The workspace's policies.
     #[must_use]
     pub fn standard() -> Self {
-        Self::empty().with("scaffold-map", |t| {
-            build_from(t, crate::scaffold::ToMapParams::validate)
-        })
+        Self::empty()
+            .with("blmpc", |t| build_from(t, seek_plan::BlmpcParams::validate))
+            .with("scaffold-map", |t| {
+                build_from(t, crate::scaffold::ToMapParams::validate)
+            })
     }
 
     /// With one more kind (replacing a kind of the same name).

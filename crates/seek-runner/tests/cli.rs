@@ -93,8 +93,12 @@ max_time = 1500.0
 model = "poisson"
 dt = 5.0
 
+# The exact solver's time per window has a heavy tail; a node limit keeps tests quick.
 [policies.first]
-kind = "scaffold-map"
+kind = "blmpc"
+alpha = 0.5
+solver = "bounded"
+node_limit = 20000
 
 [policies.second]
 kind = "scaffold-map"
@@ -382,8 +386,8 @@ fn bad_configurations_fail_naming_the_key() {
         ),
         (
             "parameter out of range",
-            SMALL.replace("steps = 2", "steps = 0"),
-            "policies.second.steps = 0",
+            SMALL.replace("alpha = 0.5", "alpha = 2"),
+            "policies.first.alpha = 2",
         ),
     ];
     for (what, text, key) in cases {
