@@ -9,6 +9,7 @@
 //! result does not depend on how the work was split, shards of different splits may be
 //! mixed. The output is the run folder layout of `seek run`, canonically ordered.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use serde_json::Value;
@@ -96,16 +97,28 @@ pub fn merge_runs(inputs: &[PathBuf], out: Option<&Path>, partial: bool) -> Resu
         path: folders[0].join(EXPERIMENT),
         source,
     })?;
-    let mut joined: Vec<EpisodeRecord> = Vec::new();
+    let mut done = HashMap::new();
     for f in &folders {
-        joined.extend(files::read_episodes(&f.join(EPISODES), false)?);
+        let path = f.join(EPISODES);
+        let records = files::read_episodes(&path, false)?;
+        for (job, r) in check_records(&path, &layout, &|_| true, records)? {
+            match done.get(&job) {
+                Some(previous) if !r.same_episode(previous) => {
+                    return Err(Error::Mismatch(format!(
+                        "{}: episode {} of policy {} in scenario {} differs from the same episode in another folder",
+                        path.display(),
+                        r.episode,
+                        r.policy,
+                        r.scenario
+                    )));
+                }
+                Some(_) => {}
+                None => {
+                    done.insert(job, r);
+                }
+            }
+        }
     }
-    let label = if folders.len() == 1 {
-        folders[0].join(EPISODES)
-    } else {
-        PathBuf::from(format!("the {} inputs", folders.len()))
-    };
-    let done = check_records(&label, &layout, &|_| true, joined)?;
     let all = layout.jobs();
     let missing: Vec<_> = all.iter().filter(|j| !done.contains_key(j)).collect();
     if !missing.is_empty() && !partial {
@@ -137,4 +150,89 @@ pub fn merge_runs(inputs: &[PathBuf], out: Option<&Path>, partial: bool) -> Resu
         missing,
         summary,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use seek_core::Cell;
+
+    use super::*;
+    use crate::files::{EpisodeLog, write_experiment};
+
+    fn record(episode: u64, steps: usize) -> EpisodeRecord {
+        EpisodeRecord {
+            scenario: "s".into(),
+            policy: "p".into(),
+            episode,
+            seed: 1,
+            trajectory_length: steps,
+            moves: steps,
+            measurements: 1,
+            search_time: steps as f64 + 5.0,
+            found: true,
+            final_entropy: 0.5,
+            wall_us: episode * 7 + steps as u64,
+            start: Cell::new(0, 0),
+            source: Cell::new(2, 0),
+            world_seed: 3,
+            run_seed: 4,
+        }
+    }
+
+    fn folder(root: &Path, name: &str, records: &[EpisodeRecord]) -> PathBuf {
+        let dir = root.join(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        let resolved = serde_json::json!({
+            "name": "m", "seed": 1,
+            "variants": [{"label": "s", "episodes": 3, "policies": [{"name": "p"}]}],
+        });
+        write_experiment(&dir, &resolved).unwrap();
+        let mut log = EpisodeLog::open(&dir.join(EPISODES)).unwrap();
+        for r in records {
+            log.append(r).unwrap();
+        }
+        dir
+    }
+
+    #[test]
+    fn overlapping_parts_merge_once_and_conflicts_are_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let a = folder(tmp.path(), "a", &[record(2, 4), record(0, 3)]);
+        // Episode 2 again, with another wall time: the same episode.
+        let mut again = record(2, 4);
+        again.wall_us = 999;
+        let b = folder(tmp.path(), "b", &[again, record(1, 6)]);
+        let out = tmp.path().join("out");
+        let report = merge_runs(&[a.clone(), b], Some(&out), false).unwrap();
+        assert_eq!((report.episodes, report.missing), (3, 0));
+        let merged = files::read_episodes(&out.join("m").join(EPISODES), false).unwrap();
+        let order: Vec<u64> = merged.iter().map(|r| r.episode).collect();
+        assert_eq!(order, [0, 1, 2], "canonical order");
+
+        let c = folder(tmp.path(), "c", &[record(1, 7)]);
+        let e = merge_runs(
+            &[a.clone(), c.clone(), tmp.path().join("b")],
+            Some(&out),
+            false,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("differs"), "{e}");
+
+        let e = merge_runs(std::slice::from_ref(&a), Some(&out), false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("1 of 3 episodes are missing"), "{e}");
+        let partial = merge_runs(&[a], Some(&tmp.path().join("p")), true).unwrap();
+        assert_eq!((partial.episodes, partial.missing), (2, 1));
+
+        let foreign = folder(tmp.path(), "d", &[record(5, 1)]);
+        let e = merge_runs(&[foreign], Some(&out), true)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(":1: episode 5 of policy p in scenario s is not one this run has"),
+            "{e}"
+        );
+    }
 }
