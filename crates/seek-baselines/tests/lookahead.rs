@@ -1,0 +1,367 @@
+//! The shared lookahead against brute force: for every cell of small grids, every sensor
+//! model, translation-invariant and general fields, and detection 1 and below 1, the
+//! infotaxis, entrotaxis and space-aware infotaxis objectives equal the ones computed by
+//! updating a cloned posterior for each outcome, to 1e-10.
+
+mod common;
+
+use std::sync::Arc;
+
+use common::{
+    SENSORS, SensorKind, brute_force, exponential, isotropic, measured_posterior, model,
+    windy_plume,
+};
+use proptest::prelude::*;
+use seek_baselines::{Entrotaxis, Infotaxis, Lookahead, SpaceAwareInfotaxis};
+use seek_bayes::{OUTCOME_TAIL, ObservationModel, Posterior};
+use seek_field::PlumeParams;
+
+const TOL: f64 = 1e-10;
+
+fn check_every_cell(model: &ObservationModel, pi: &Posterior, detection: f64, what: &str) {
+    let look = Lookahead::new(model, pi, detection).unwrap();
+    let h = pi.entropy();
+    for cell in model.grid().cells() {
+        let (info, entro, sai) = brute_force(model, pi, cell, detection);
+        // Infotaxis scores the expected entropy less the current one.
+        let got_info = Infotaxis::score(&look, cell).unwrap() + h;
+        let got_entro = Entrotaxis::score(&look, cell).unwrap();
+        let got_sai = SpaceAwareInfotaxis::score(&look, cell).unwrap();
+        assert!(
+            (got_info - info).abs() < TOL,
+            "{what}: infotaxis at {cell}: {got_info} vs brute force {info}"
+        );
+        assert!(
+            (got_entro - entro).abs() < TOL,
+            "{what}: entrotaxis at {cell}: {got_entro} vs brute force {entro}"
+        );
+        assert!(
+            (got_sai - sai).abs() < TOL,
+            "{what}: space-aware at {cell}: {got_sai} vs brute force {sai}"
+        );
+        // The per-outcome forecast gives the same expected entropy.
+        let f = look.forecast(cell).unwrap();
+        assert!(
+            (f.expected_entropy() - info).abs() < TOL,
+            "{what}: forecast at {cell}: {} vs brute force {info}",
+            f.expected_entropy()
+        );
+        // The outcome weights are the conditioned predictive, scaled by 1 - p_end.
+        let mass: f64 = f.outcomes.iter().map(|o| o.weight).sum();
+        assert!(
+            f.omitted <= 2.0 * OUTCOME_TAIL,
+            "{what}: omitted {}",
+            f.omitted
+        );
+        assert!(
+            (mass + f.omitted - (1.0 - f.p_end)).abs() < 1e-12,
+            "{what}: mass {mass} at {cell}"
+        );
+    }
+}
+
+#[test]
+fn objectives_equal_brute_force_for_every_sensor() {
+    for kind in SENSORS {
+        for (name, field) in [("plume", windy_plume()), ("exponential", exponential())] {
+            // 11 columns: one vector block of eight and a tail of three.
+            let m = model(11, 5, field, kind);
+            let pi = measured_posterior(&m, 3, 6);
+            for detection in [1.0, 0.7] {
+                check_every_cell(
+                    &m,
+                    &pi,
+                    detection,
+                    &format!("{kind:?} {name} d={detection}"),
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn general_fields_take_the_same_values() {
+    for kind in SENSORS {
+        let plume = PlumeParams {
+            lifetime: 400.0,
+            wind: [0.3, -0.2],
+            ..PlumeParams::default()
+        }
+        .validate()
+        .unwrap();
+        let fast = model(9, 6, Arc::new(plume), kind);
+        let slow = model(9, 6, common::opaque(Arc::new(plume)), kind);
+        assert!(!slow.is_translation_invariant());
+        let pi = measured_posterior(&fast, 11, 5);
+        check_every_cell(&slow, &pi, 1.0, &format!("{kind:?} general field"));
+        let (a, b) = (
+            Lookahead::new(&fast, &pi, 1.0).unwrap(),
+            Lookahead::new(&slow, &pi, 1.0).unwrap(),
+        );
+        for cell in fast.grid().cells() {
+            let (x, y) = (
+                SpaceAwareInfotaxis::score(&a, cell).unwrap(),
+                SpaceAwareInfotaxis::score(&b, cell).unwrap(),
+            );
+            assert!((x - y).abs() < 1e-12, "{kind:?} {cell}: {x} vs {y}");
+        }
+    }
+}
+
+#[test]
+fn isotropic_beliefs_match_brute_force() {
+    // OTTO's isotropic-19 model on a smaller grid, after the initial hit at the centre.
+    let m = isotropic(9, 1.0, 1.0, 3);
+    let grid = m.grid();
+    let mut pi = Posterior::uniform_except(grid, &[grid.center()]).unwrap();
+    pi.update(&m, grid.center(), 1).unwrap();
+    check_every_cell(&m, &pi, 1.0, "isotropic");
+}
+
+#[test]
+fn poisson_outcomes_stop_where_the_predictive_mass_is_negligible() {
+    // Far from every likely source, high counts have no predictive mass: the lookahead stops
+    // early, and the objective still equals brute force over all outcomes.
+    let m = model(15, 4, windy_plume(), SensorKind::Poisson);
+    let pi = measured_posterior(&m, 5, 8);
+    let look = Lookahead::new(&m, &pi, 1.0).unwrap();
+    let used = m
+        .grid()
+        .cells()
+        .map(|c| look.forecast(c).unwrap().outcomes.len())
+        .min()
+        .unwrap();
+    assert!(
+        (used as u32) < m.outcome_count(),
+        "{used} of {} outcomes",
+        m.outcome_count()
+    );
+    check_every_cell(&m, &pi, 1.0, "poisson cut-off");
+}
+
+#[test]
+fn point_masses_give_zero_entropy() {
+    let m = model(6, 6, windy_plume(), SensorKind::Truncated);
+    let grid = m.grid();
+    let target = seek_core::Cell::new(2, 3);
+    let pi = Posterior::point_mass(grid, target).unwrap();
+    let look = Lookahead::new(&m, &pi, 1.0).unwrap();
+    // At the target the search certainly ends: no outcome left.
+    let f = look.forecast(target).unwrap();
+    assert_eq!(f.p_end, 1.0);
+    assert!(f.outcomes.is_empty());
+    // Elsewhere the belief stays a point mass, at Manhattan distance from the candidate.
+    let f = look.forecast(seek_core::Cell::new(5, 0)).unwrap();
+    for o in &f.outcomes {
+        assert!(o.entropy.abs() < 1e-12);
+        if o.weight > 0.0 {
+            assert!((o.mean_distance.unwrap() - 6.0).abs() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let m = model(4, 4, windy_plume(), SensorKind::Binary);
+    let other = Posterior::uniform(seek_core::Grid::new(5, 4).unwrap());
+    assert!(Lookahead::new(&m, &other, 1.0).is_err());
+    let pi = Posterior::uniform(m.grid());
+    assert!(Lookahead::new(&m, &pi, 1.5).is_err());
+    let look = Lookahead::new(&m, &pi, 1.0).unwrap();
+    assert!(look.forecast(seek_core::Cell::new(4, 0)).is_err());
+}
+
+fn sensor_kind() -> impl Strategy<Value = SensorKind> {
+    prop_oneof![
+        Just(SensorKind::Poisson),
+        Just(SensorKind::Binary),
+        Just(SensorKind::Truncated)
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Random grids, sensors, beliefs (the seed is part of the input) and detection.
+    #[test]
+    fn objectives_equal_brute_force_on_random_beliefs(
+        w in 1usize..13,
+        h in 1usize..6,
+        kind in sensor_kind(),
+        seed in any::<u64>(),
+        measurements in 0usize..10,
+        detection in prop_oneof![Just(1.0), 0.05f64..1.0],
+    ) {
+        let m = model(w, h, windy_plume(), kind);
+        let pi = measured_posterior(&m, seed, measurements);
+        check_every_cell(&m, &pi, detection, &format!("{w}x{h} {kind:?} seed {seed}"));
+    }
+}
+
+/// Entropy in bits as OTTO's `_entropy` computes it: cells of probability `<= 1e-10` are
+/// skipped.
+fn otto_entropy_bits(p: &Posterior) -> f64 {
+    p.to_vec()
+        .iter()
+        .filter(|&&q| q > 1e-10)
+        .map(|&q| -q * q.log2())
+        .sum()
+}
+
+/// OTTO's own values (its `SourceTracking` and `HeuristicPolicy` classes, computed by the
+/// helper study of OTTO at commit 1467029): the belief after the first hit `h0` at the centre,
+/// and the first candidate move of OTTO's order, `(c - 1, c)`: entropy `H0` (bits), `p_end`,
+/// the predictive `p_hit` on the belief with the candidate zeroed, infotaxis' expected entropy
+/// (bits) and the space-aware score.
+///
+/// OTTO's entropy skips cells of probability `<= 1e-10`; ours does not, which moves the
+/// entropy-based scores by up to `4e-7` bits here. Recomputing the same objectives by brute force with
+/// OTTO's truncated entropy gives OTTO's values to `1e-10`, so that is the whole difference.
+#[test]
+fn first_decision_matches_otto_reference_values() {
+    #[allow(clippy::type_complexity)]
+    let cases: [(usize, f64, f64, u32, u32, f64, f64, &[f64], f64, f64); 5] = [
+        (
+            19,
+            1.0,
+            1.0,
+            3,
+            1,
+            5.598729700542,
+            6.362310265634e-02,
+            &[0.8358137822, 0.1364632203, 0.0277229976],
+            5.144830179601,
+            4.354614093784,
+        ),
+        (
+            19,
+            1.0,
+            1.0,
+            3,
+            2,
+            3.732303006180,
+            1.525328841725e-01,
+            &[0.7634870124, 0.1954192235, 0.0410937641],
+            3.054202561710,
+            2.504307478301,
+        ),
+        (
+            53,
+            3.0,
+            2.0,
+            4,
+            1,
+            8.651967665237,
+            8.255873594865e-03,
+            &[0.7815826327, 0.1644407277, 0.0406265523, 0.0133500873],
+            8.394930963286,
+            7.460528924482,
+        ),
+        (
+            53,
+            3.0,
+            2.0,
+            4,
+            2,
+            6.559842979968,
+            3.861946341782e-02,
+            &[0.5889213587, 0.2751614991, 0.0969464726, 0.0389706696],
+            6.164303103797,
+            5.311552040887,
+        ),
+        (
+            53,
+            3.0,
+            2.0,
+            4,
+            3,
+            5.042782499272,
+            9.293146676875e-02,
+            &[0.4698661236, 0.3263214832, 0.1406441690, 0.0631682242],
+            4.494944055198,
+            3.763634783656,
+        ),
+    ];
+    for (n, lambda, r_dt, k, h0, entropy0, p_end, p_hit, expected_entropy, sai) in cases {
+        let m = isotropic(n, lambda, r_dt, k);
+        let grid = m.grid();
+        let c = grid.center();
+        let mut pi = Posterior::uniform_except(grid, &[c]).unwrap();
+        pi.update(&m, c, h0).unwrap();
+        let what = format!("N = {n}, h0 = {h0}");
+        assert!(
+            (otto_entropy_bits(&pi) - entropy0).abs() < 1e-10,
+            "{what}: H0"
+        );
+        assert!(
+            (pi.entropy_bits() - entropy0).abs() < 1e-6,
+            "{what}: H0 {}",
+            pi.entropy_bits() - entropy0
+        );
+        let look = Lookahead::new(&m, &pi, 1.0).unwrap();
+        let west = seek_core::Cell::new(c.x - 1, c.y);
+        let f = look.forecast(west).unwrap();
+        assert!((f.p_end - p_end).abs() < 1e-12, "{what}: p_end {}", f.p_end);
+        let got = f.predictive();
+        assert_eq!(got.len(), p_hit.len(), "{what}");
+        for (g, e) in got.iter().zip(p_hit) {
+            assert!((g - e).abs() < 1e-9, "{what}: p_hit {got:?}");
+        }
+        // Ours (exact entropies) against OTTO's.
+        let bits = std::f64::consts::LN_2;
+        let info = (Infotaxis::score(&look, west).unwrap() + pi.entropy()) / bits;
+        let s = SpaceAwareInfotaxis::score(&look, west).unwrap();
+        // The same objectives with OTTO's truncated entropy.
+        let mut q = pi.clone();
+        q.observe_absence(west, 1.0).unwrap();
+        let (mut otto_info, mut otto_sai) = (0.0, 0.0);
+        for z in 0..m.outcome_count() {
+            let p_hat = q.marginal_likelihood(&m, west, z).unwrap();
+            let mut post = q.clone();
+            post.update(&m, west, z).unwrap();
+            let h = otto_entropy_bits(&post);
+            otto_info += (1.0 - p_end) * p_hat * h;
+            otto_sai += (1.0 - p_end)
+                * p_hat
+                * seek_baselines::space_aware_value(post.mean_distance(west, true), h);
+        }
+        assert!(
+            (info - expected_entropy).abs() < 1e-6,
+            "{what}: infotaxis {info}"
+        );
+        assert!((s - sai).abs() < 1e-6, "{what}: space-aware {s}");
+        assert!(
+            (otto_info - expected_entropy).abs() < 1e-10,
+            "{what}: {otto_info}"
+        );
+        assert!((otto_sai - sai).abs() < 1e-10, "{what}: {otto_sai}");
+    }
+}
+
+#[test]
+fn batches_give_the_same_bits_as_single_cells() {
+    // The policies evaluate their successors in groups of four; tests and users may ask for
+    // one cell. Every sum is accumulated per candidate in the same order, so the two agree
+    // exactly, for each sensor (the categorical ones take the complement rule for their last
+    // outcome) and for five candidates (a group of four and one of one).
+    for kind in SENSORS {
+        let m = model(12, 9, windy_plume(), kind);
+        let pi = measured_posterior(&m, 17, 6);
+        for detection in [1.0, 0.8] {
+            let look = Lookahead::new(&m, &pi, detection).unwrap();
+            let cells: Vec<_> = seek_core::Motion::new(seek_core::Connectivity::Four, true)
+                .successors(m.grid(), seek_core::Cell::new(5, 4))
+                .map(|(_, c)| c)
+                .collect();
+            assert_eq!(cells.len(), 5);
+            let f = look.forecasts(&cells).unwrap();
+            let p = look.predictives(&cells).unwrap();
+            let e = look.entropy_changes(&cells).unwrap();
+            for (i, &c) in cells.iter().enumerate() {
+                assert_eq!(f[i], look.forecast(c).unwrap(), "{kind:?} {c}");
+                assert_eq!(p[i], look.predictive(c).unwrap(), "{kind:?} {c}");
+                assert_eq!(e[i].to_bits(), look.entropy_change(c).unwrap().to_bits());
+            }
+        }
+    }
+}
