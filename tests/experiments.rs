@@ -48,9 +48,8 @@ kind = "blmpc"
 solver = "bounded"
 node_limit = 20000
 
-[policies.map-2]
-kind = "scaffold-map"
-steps = 2
+[policies.random-walk]
+kind = "random-walk"
 
 [sweep]
 "scenario.field.wind" = [[0.0, 0.0], [1.0, 0.0]]
@@ -124,4 +123,132 @@ fn results_depend_on_the_seed_alone() {
     )
     .unwrap();
     assert!(!same(&a, &episodes(&moved.dir)));
+}
+
+/// Every standard kind runs from a configuration, and refuses a bad parameter naming it.
+#[test]
+fn every_policy_kind_runs_and_names_its_bad_parameters() {
+    let registry = Registry::standard();
+    let kinds: Vec<&str> = registry.kinds().collect();
+    assert_eq!(
+        kinds,
+        [
+            "blmpc",
+            "expected-rate",
+            "infotaxis",
+            "entrotaxis",
+            "space-aware-infotaxis",
+            "thompson",
+            "random-walk"
+        ]
+    );
+    let config = |kind: &str, extra: &str| {
+        format!(
+            "name = \"kinds\"\nepisodes = 2\nseed = 3\n[scenario]\ngrid = [11, 11]\nstart = [1, 1]\nsource = [8, 9]\nmax_time = 600.0\n[policies.p]\nkind = \"{kind}\"\n{extra}\n"
+        )
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    for kind in &kinds {
+        let experiment = parse_experiment(
+            &config(kind, ""),
+            "kinds.toml",
+            Overrides::default(),
+            &registry,
+        )
+        .unwrap();
+        let report = run_experiment(
+            &experiment,
+            &RunOptions {
+                out: tmp.path().join(kind),
+                threads: Some(2),
+                ..RunOptions::default()
+            },
+            &mut (),
+        )
+        .unwrap();
+        assert_eq!(report.ran, 2, "{kind}");
+        assert_eq!(report.summary.rows[0].policy, "p");
+    }
+    for (kind, extra, key) in [
+        ("blmpc", "alpha = 2", "policies.p.alpha = 2"),
+        ("blmpc", "solver = \"fast\"", "policies.p.solver = \"fast\""),
+        (
+            "expected-rate",
+            "tie_tolerance = 1.0",
+            "policies.p.tie_tolerance = 1.0",
+        ),
+        (
+            "infotaxis",
+            "tie_tolerance = -1.0",
+            "policies.p.tie_tolerance = -1.0",
+        ),
+        ("random-walk", "steps = 3", "policies.p.steps = 3"),
+    ] {
+        let e = parse_experiment(
+            &config(kind, extra),
+            "kinds.toml",
+            Overrides::default(),
+            &registry,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.starts_with(&format!("kinds.toml:11: {key}: ")),
+            "{kind}: {e}"
+        );
+    }
+}
+
+/// `configs/table1.toml` is SPEC section 8's experiment.
+#[test]
+fn table1_is_spec_section_8() {
+    let e = load_experiment(
+        &repo().join("configs/table1.toml"),
+        Overrides::default(),
+        &Registry::standard(),
+    )
+    .unwrap();
+    assert_eq!((e.name.as_str(), e.seed), ("table1", 2021));
+    let resolved = e.resolved();
+    let labels: Vec<&str> = e.variants.iter().map(|v| v.label.as_str()).collect();
+    assert_eq!(labels, ["without-wind", "with-wind"]);
+    for (i, (wind, source, start)) in [
+        ([0.0, 0.0], [15, 85], [85, 15]),
+        ([0.0, 1.0], [50, 10], [85, 95]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let v = &resolved["variants"][i];
+        assert_eq!(v["episodes"], 200);
+        let s = &v["scenario"];
+        assert_eq!(s["grid"], serde_json::json!([101, 101]));
+        assert_eq!(s["connectivity"], 4);
+        assert_eq!(
+            (s["move_time"].as_f64(), s["max_time"].as_f64()),
+            (Some(1.0), Some(20000.0))
+        );
+        assert_eq!(
+            s["sensor"],
+            serde_json::json!({"model": "poisson", "dt": 5.0})
+        );
+        assert_eq!(
+            s["field"],
+            serde_json::json!({"model": "plume", "release_rate": 1.0, "lifetime": 2500.0,
+                "diffusivity": 1.0, "wind": wind, "sensor_size": 1.0})
+        );
+        assert_eq!(s["source"], serde_json::json!(source));
+        assert_eq!(s["start"], serde_json::json!(start));
+        let p = &v["policies"];
+        assert_eq!(
+            (p[0]["name"].as_str(), p[0]["kind"].as_str()),
+            (Some("blmpc"), Some("blmpc"))
+        );
+        assert_eq!(
+            p[0]["params"],
+            serde_json::json!({"alpha": 0.5, "lambda": 0.8, "kappa": 10.0,
+                "measurement_cost": 5.0, "max_horizon": 40, "horizon_entropy": "bits"})
+        );
+        assert_eq!(p[1]["kind"], "expected-rate");
+    }
 }

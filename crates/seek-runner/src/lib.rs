@@ -51,7 +51,6 @@ pub mod plot;
 mod record;
 pub mod registry;
 pub mod run;
-mod scaffold;
 pub mod summary;
 pub mod trace;
 

@@ -36,14 +36,27 @@ impl Registry {
         Self { kinds: Vec::new() }
     }
 
-    /// The workspace's policies.
+    /// The workspace's policies: `blmpc` (SPEC section 5) and the baselines of section 6,
+    /// `expected-rate`, `infotaxis`, `entrotaxis`, `space-aware-infotaxis`, `thompson` and
+    /// `random-walk`.
     #[must_use]
     pub fn standard() -> Self {
+        use seek_baselines::{
+            EntrotaxisParams, ExpectedRateParams, InfotaxisParams, RandomWalkParams,
+            SpaceAwareInfotaxisParams, ThompsonParams,
+        };
         Self::empty()
             .with("blmpc", |t| build_from(t, seek_plan::BlmpcParams::validate))
-            .with("scaffold-map", |t| {
-                build_from(t, crate::scaffold::ToMapParams::validate)
+            .with("expected-rate", |t| {
+                build_from(t, ExpectedRateParams::validate)
             })
+            .with("infotaxis", |t| build_from(t, InfotaxisParams::validate))
+            .with("entrotaxis", |t| build_from(t, EntrotaxisParams::validate))
+            .with("space-aware-infotaxis", |t| {
+                build_from(t, SpaceAwareInfotaxisParams::validate)
+            })
+            .with("thompson", |t| build_from(t, ThompsonParams::validate))
+            .with("random-walk", |t| build_from(t, RandomWalkParams::validate))
     }
 
     /// With one more kind (replacing a kind of the same name).

@@ -101,8 +101,7 @@ solver = "bounded"
 node_limit = 20000
 
 [policies.second]
-kind = "scaffold-map"
-steps = 2
+kind = "expected-rate"
 
 [sweep]
 "scenario.field.wind" = [[0.0, 0.0], [0.0, 1.0]]
