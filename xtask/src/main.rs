@@ -1,11 +1,13 @@
 //! Project automation: `cargo xtask reproduce` regenerates the paper's Table I and Fig. 1
-//! under `docs/results/`; `--check` regenerates them in a scratch folder and fails if the
-//! committed files differ (results are deterministic: same config and seed, same numbers).
+//! (and the isotropic benchmark beside OTTO) under `docs/results/`; `--check` regenerates
+//! them in a scratch folder and fails if the committed files differ (results are
+//! deterministic: same config and seed, same numbers).
 //!
 //! ```text
 //! cargo xtask table1 [--extended] [--check]   docs/results/table1{,-extended}.{md,csv}
 //! cargo xtask figure1 [--check]               docs/results/figure1-*.{svg,png}
-//! cargo xtask reproduce [--check]             both (Table I and Fig. 1)
+//! cargo xtask isotropic [--check]             docs/results/isotropic-steps.{md,csv}
+//! cargo xtask reproduce [--check]             all three but the extended table
 //! ```
 //!
 //! The simulations run in the release build of the `seek` binary, which xtask builds first.
@@ -17,6 +19,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail, ensure};
 
+mod isotropic;
 mod table1;
 
 fn main() {
@@ -26,7 +29,8 @@ fn main() {
     }
 }
 
-const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | reproduce> [--check]";
+const USAGE: &str =
+    "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> [--check]";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -47,6 +51,7 @@ fn run() -> Result<()> {
     let outputs = match task.as_str() {
         "table1" => table1::table(&ws, extended)?,
         "figure1" => table1::figure(&ws)?,
+        "isotropic" => isotropic::isotropic(&ws)?,
         "reproduce" => {
             ensure!(
                 !extended,
@@ -54,6 +59,7 @@ fn run() -> Result<()> {
             );
             let mut files = table1::table(&ws, false)?;
             files.extend(table1::figure(&ws)?);
+            files.extend(isotropic::isotropic(&ws)?);
             files
         }
         other => bail!("unknown task {other:?}; {USAGE}"),
