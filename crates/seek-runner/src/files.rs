@@ -284,6 +284,7 @@ mod tests {
             source: seek_core::Cell::new(1, 1),
             world_seed: 2,
             run_seed: 3,
+            unproven_plans: 0,
         }
     }
 

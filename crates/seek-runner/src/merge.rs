@@ -176,6 +176,7 @@ mod tests {
             source: Cell::new(2, 0),
             world_seed: 3,
             run_seed: 4,
+            unproven_plans: 0,
         }
     }
 

@@ -43,6 +43,10 @@ pub struct EpisodeRecord {
     pub world_seed: u64,
     /// The seed of the measurement and policy streams.
     pub run_seed: u64,
+    /// Plans returned without proof of optimality (a solver's node limit cut the search);
+    /// 0 for policies that do not search. Absent in records of older runs, read as 0.
+    #[serde(default)]
+    pub unproven_plans: usize,
 }
 
 impl EpisodeRecord {
@@ -72,6 +76,7 @@ impl EpisodeRecord {
             source: r.source,
             world_seed: seeds.world,
             run_seed: seeds.run,
+            unproven_plans: r.unproven_plans,
         }
     }
 

@@ -36,6 +36,9 @@ pub struct EpisodeResult {
     pub start: Cell,
     /// The true source.
     pub source: Cell,
+    /// Plans the policy returned with `proven_optimal = Some(false)`: a search cut short by a
+    /// node limit (BLMPC's solver); 0 for policies that do not search.
+    pub unproven_plans: usize,
 }
 
 /// Watches an episode as it unfolds (traces, plots, progress); every hook is optional.
@@ -147,6 +150,7 @@ pub fn run_episode_observed(
     let (mut robot, mut steps, mut moves, mut measurements) = (start, 0usize, 0usize, 0usize);
     let mut elapsed = 0.0_f64;
     let mut z = first;
+    let mut unproven_plans = 0;
     let found = 'episode: loop {
         measurements += 1;
         elapsed += scenario.costs.measurement_time;
@@ -174,6 +178,9 @@ pub fn run_episode_observed(
             Err(e) => return Err(e.into()),
         };
         plan.check(motion, robot)?;
+        if plan.info.proven_optimal == Some(false) {
+            unproven_plans += 1;
+        }
         observer.on_plan(&plan);
         for &next in &plan.steps {
             steps += 1;
@@ -211,5 +218,6 @@ pub fn run_episode_observed(
         wall_us: u64::try_from(clock.elapsed().as_micros()).unwrap_or(u64::MAX),
         start,
         source,
+        unproven_plans,
     })
 }

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use seek_bayes::ObservationModel;
 use seek_core::{Cell, Connectivity, Grid, Motion};
 use seek_field::{PlumeParams, PoissonSensor, TruncatedSensor};
-use seek_policy::{Plan, Policy, Result, SearchState};
+use seek_policy::{Plan, PlanInfo, Policy, Result, SearchState};
 use seek_sim::{
     EpisodeSeeds, InitialMeasurement, Placement, Scenario, SourcePlacement, TraceRecorder,
     positive_first_hit_distribution, run_episode, run_episode_observed,
@@ -51,6 +51,20 @@ fn model(n: usize) -> Arc<ObservationModel> {
     )
 }
 
+/// Goes east one step per measurement, claiming proof of optimality on every other plan.
+#[derive(Debug)]
+struct HalfProven;
+
+impl Policy for HalfProven {
+    fn plan(&self, s: &SearchState<'_>, _: &mut dyn rand::Rng) -> Result<Plan> {
+        let next = Cell::new(s.robot.x + 1, s.robot.y);
+        Ok(Plan::new(vec![next]).with_info(PlanInfo {
+            proven_optimal: Some(s.measurements_taken % 2 == 0),
+            ..PlanInfo::default()
+        }))
+    }
+}
+
 fn four() -> Motion {
     Motion::new(Connectivity::Four, true)
 }
@@ -76,6 +90,30 @@ fn metrics_of_a_hand_made_episode() {
     assert_eq!(
         (again.final_entropy, again.measurements),
         (r.final_entropy, r.measurements)
+    );
+}
+
+#[test]
+fn plans_without_proof_of_optimality_are_counted() {
+    // Source 5 cells east: plans after measurements 1..=5, of which 1, 3, 5 are unproven.
+    let scenario = Scenario::new(model(10), four())
+        .with_start(Placement::Cell(Cell::new(0, 0)))
+        .with_source(SourcePlacement::Cell(Cell::new(5, 0)))
+        .validate()
+        .unwrap();
+    let r = run_episode(&scenario, &HalfProven, EpisodeSeeds::derive(1, "s", "h", 0)).unwrap();
+    assert!(r.found);
+    assert_eq!(r.measurements, 5);
+    assert_eq!(r.unproven_plans, 3);
+    let plain = run_episode(
+        &scenario,
+        &East { per_plan: 1 },
+        EpisodeSeeds::derive(1, "s", "e", 0),
+    )
+    .unwrap();
+    assert_eq!(
+        plain.unproven_plans, 0,
+        "plans without a claim are not counted"
     );
 }
 
