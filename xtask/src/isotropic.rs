@@ -4,13 +4,11 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, ensure};
-use serde_json::Value;
 
-use crate::{Output, Workspace};
+use crate::{Output, Workspace, read_jsonl};
 
 /// One OTTO evaluation: mean steps to find the source and its 95% half-width, as OTTO's
 /// `evaluate.py` prints them (Rao-Blackwellised episodes, conditional on finding the source),
@@ -22,9 +20,12 @@ struct Otto {
     run: &'static str,
 }
 
+/// A policy's name and OTTO's runs of it.
+type PolicyRuns = (&'static str, &'static [Otto]);
+
 /// OTTO's figures, measured on this project's machine (see `docs/results/isotropic.md` for
 /// the commits and the commands). Per case: config, case name, and per policy the runs.
-const CASES: [(&str, &str, [(&str, &[Otto]); 2]); 2] = [
+const CASES: [(&str, &str, [PolicyRuns; 2]); 2] = [
     (
         "otto-isotropic-19",
         "isotropic-19",
@@ -107,15 +108,8 @@ fn mean_ci(xs: &[f64]) -> (f64, f64) {
 }
 
 fn read(path: &Path) -> Result<BTreeMap<String, Episodes>> {
-    let text = fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut out: BTreeMap<String, Episodes> = BTreeMap::new();
-    for (i, line) in text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-    {
-        let e: Value = serde_json::from_str(line)
-            .with_context(|| format!("{} line {}", path.display(), i + 1))?;
+    for e in read_jsonl(path)? {
         let policy = e["policy"]
             .as_str()
             .context("episode without policy")?

@@ -94,6 +94,18 @@ fn run() -> Result<()> {
     Ok(())
 }
 
+/// The records of an `episodes.jsonl`, one JSON value per non-empty line.
+pub(crate) fn read_jsonl(path: &Path) -> Result<Vec<serde_json::Value>> {
+    let text = fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, line)| {
+            serde_json::from_str(line).with_context(|| format!("{} line {}", path.display(), i + 1))
+        })
+        .collect()
+}
+
 /// A generated file: its path relative to the workspace root and its content.
 pub(crate) struct Output {
     pub(crate) path: PathBuf,

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail, ensure};
 use serde_json::Value;
 
-use crate::{Output, Workspace};
+use crate::{Output, Workspace, read_jsonl};
 
 /// The scenarios of SPEC section 8, by label, with the paper's Table I values
 /// (trajectory length, measurements, total search time) for process-aware (BLMPC) and
@@ -125,15 +125,8 @@ impl Episodes {
 type Samples = BTreeMap<(String, String), Episodes>;
 
 fn read_episodes(path: &std::path::Path) -> Result<Samples> {
-    let text = fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut out = Samples::new();
-    for (i, line) in text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-    {
-        let e: Value = serde_json::from_str(line)
-            .with_context(|| format!("{} line {}", path.display(), i + 1))?;
+    for e in read_jsonl(path)? {
         let key = (
             e["scenario"]
                 .as_str()

@@ -102,6 +102,17 @@ pub(crate) fn unknown_field(message: &str) -> Option<&str> {
     rest.split('`').next()
 }
 
+/// The keys and indices of a deserialisation error's path, outermost first.
+pub(crate) fn path_keys(path: &serde_path_to_error::Path) -> Vec<String> {
+    path.iter()
+        .filter_map(|s| match s {
+            serde_path_to_error::Segment::Map { key } => Some(key.clone()),
+            serde_path_to_error::Segment::Seq { index } => Some(index.to_string()),
+            _ => None,
+        })
+        .collect()
+}
+
 /// Deserialises `params` into `P` (errors name the key) and validates it into a policy;
 /// a validation error whose message starts with a key of the table names that key.
 ///
@@ -119,15 +130,7 @@ where
     let value = toml::Value::Table(params.clone());
     let parsed: P = serde_path_to_error::deserialize(value).map_err(|e| {
         let message = e.inner().message().to_owned();
-        let mut key: Vec<String> = e
-            .path()
-            .iter()
-            .filter_map(|s| match s {
-                serde_path_to_error::Segment::Map { key } => Some(key.clone()),
-                serde_path_to_error::Segment::Seq { index } => Some(index.to_string()),
-                _ => None,
-            })
-            .collect();
+        let mut key = path_keys(e.path());
         if let Some(field) = unknown_field(&message) {
             if key.last().map(String::as_str) != Some(field) {
                 key.push(field.to_owned());

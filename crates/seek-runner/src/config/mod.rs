@@ -18,7 +18,7 @@ use toml::{Table, Value};
 pub use scenario::{InitialMeasurementParam, ScenarioParams, SourceParam, StartParam};
 
 use crate::experiment::{Experiment, NamedPolicy, Variant};
-use crate::registry::{Registry, unknown_field};
+use crate::registry::{Registry, path_keys, unknown_field};
 use crate::{ConfigError, Error, Result};
 use document::Document;
 use sweep::RawVariant;
@@ -122,15 +122,7 @@ fn deserialize_error(table: &Table) -> Option<(Vec<String>, String)> {
     let e =
         serde_path_to_error::deserialize::<_, VariantParams>(Value::Table(table.clone())).err()?;
     let message = e.inner().message().to_owned();
-    let mut path: Vec<String> = e
-        .path()
-        .iter()
-        .filter_map(|s| match s {
-            serde_path_to_error::Segment::Map { key } => Some(key.clone()),
-            serde_path_to_error::Segment::Seq { index } => Some(index.to_string()),
-            _ => None,
-        })
-        .collect();
+    let mut path = path_keys(e.path());
     // serde_path_to_error puts an unknown key in the path, except inside an internally
     // tagged enum (`[scenario.field]`), and never a missing one.
     if let Some(field) = unknown_field(&message).or_else(|| missing_field(&message)) {
