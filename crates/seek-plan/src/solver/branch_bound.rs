@@ -2,6 +2,7 @@
 
 use crate::problem::Problem;
 use crate::solver::bounds::Bounds;
+use crate::solver::transposition::{Key, Transpositions};
 use crate::solver::{Solution, Solver, cells};
 
 /// A subtree is pruned when its bound does not exceed the incumbent by more than this
@@ -17,8 +18,13 @@ const PRUNE_TOLERANCE: f64 = 1e-13;
 /// depth), then the decay-aware relaxation (see the bounds in the module docs of
 /// [`solver`](crate::solver)). Both bounds are admissible for any reward term, so
 /// [`BranchAndBound::exact`] returns the exhaustive tree's optimal value (to `1e-13`
-/// relative). No allocation happens in the search: visit counts, the path and the bounds'
-/// scratch live in buffers sized once per problem.
+/// relative).
+///
+/// A transposition table skips a partial plan when another one in the same state (cell,
+/// steps left, visit counts) and of no smaller value has been searched: the value of a
+/// plan depends on its visit counts only, so tours that reach the same counts in another
+/// order are searched once. The table has a bounded size (at most 32 MiB) and forgets
+/// states when full, which costs search, never correctness.
 ///
 /// [`BranchAndBound::bounded`] stops after a node limit and returns its best plan so far,
 /// with `proven_optimal = false` when the limit cut the search. The first plan (one dive to
@@ -70,6 +76,10 @@ impl Solver for BranchAndBound {
             problem,
             bounds: Bounds::new(problem),
             coords,
+            caps: (0..problem.node_count())
+                .map(|x| spent_after(problem, x))
+                .collect(),
+            table: Transpositions::default(),
             earlier: vec![0; problem.node_count()],
             path: vec![0; h],
             best_path: vec![0; h],
@@ -79,7 +89,7 @@ impl Solver for BranchAndBound {
             limit: self.node_limit.unwrap_or(u64::MAX),
             cut: false,
         };
-        search.visit(problem.start_node(), 0, 0.0);
+        search.visit(problem.start_node(), 0, 0.0, Key::EMPTY);
         Solution {
             steps: cells(problem, &search.best_path),
             value: search.best,
@@ -89,10 +99,35 @@ impl Solver for BranchAndBound {
     }
 }
 
+/// The plan visits of `node` after which every further visit is worth exactly zero (one
+/// past its last nonzero step reward): more visits change neither a plan's value nor any
+/// completion, so the transposition table does not tell them apart.
+fn spent_after(p: &Problem, node: usize) -> u32 {
+    p.step_rewards(node)
+        .iter()
+        .rposition(|&r| r != 0.0)
+        .map_or(0, |j| j as u32 + 1)
+}
+
+/// A child of a search node: its bound, cell, step reward, and hashes.
+#[derive(Debug, Clone, Copy, Default)]
+struct Child {
+    bound: f64,
+    node: u32,
+    reward: f64,
+    /// The hash of the plan's visit counts with the child.
+    counts: Key,
+    /// The key of the child's state.
+    state: Key,
+}
+
 struct Search<'a> {
     problem: &'a Problem,
     bounds: Bounds,
     coords: Vec<(i32, i32)>,
+    /// [`spent_after`] of every node.
+    caps: Vec<u32>,
+    table: Transpositions,
     earlier: Vec<u32>,
     path: Vec<u32>,
     best_path: Vec<u32>,
@@ -105,7 +140,9 @@ struct Search<'a> {
 }
 
 impl Search<'_> {
-    fn visit(&mut self, node: usize, depth: usize, value: f64) {
+    /// Enters the partial plan `path[..depth]`, at `node`, of value `value`, whose visit
+    /// counts hash to `counts`.
+    fn visit(&mut self, node: usize, depth: usize, value: f64, counts: Key) {
         self.nodes += 1;
         let p = self.problem;
         let left = p.horizon() - depth;
@@ -119,46 +156,70 @@ impl Search<'_> {
             return;
         }
         // Children with their step reward and dynamic-programming bound, best bound first
-        // (insertion sort: stable, so equal bounds keep the move order).
+        // (insertion sort: stable, so equal bounds keep the move order), less those whose
+        // state the table shows searched. Siblings are in different states, and so is
+        // everything below them, so all the lookups can be made here, where they overlap.
         let hot_cell = self.bounds.hot();
-        let mut kids = [(0.0_f64, 0_u32, 0.0_f64); 9];
+        let mut kids = [Child::default(); 9];
         let mut count = 0;
         for &next in p.successors(node) {
             let n = next as usize;
-            let r = p.step_reward(n, self.earlier[n] as usize);
+            let earlier = self.earlier[n];
+            let r = p.step_reward(n, earlier as usize);
             let hot = self.earlier[hot_cell] + u32::from(n == hot_cell);
             let bound = value + r + self.bounds.dp(n, left - 1, hot);
+            let child_counts = if earlier < self.caps[n] {
+                counts.with_visit(n, earlier)
+            } else {
+                counts
+            };
+            let state = child_counts.at(n, left - 1);
+            if left > 1 && self.table.dominated(state, value + r) {
+                continue;
+            }
             let mut i = count;
-            while i > 0 && kids[i - 1].0 < bound {
+            while i > 0 && kids[i - 1].bound < bound {
                 kids[i] = kids[i - 1];
                 i -= 1;
             }
-            kids[i] = (bound, next, r);
+            kids[i] = Child {
+                bound,
+                node: next,
+                reward: r,
+                counts: child_counts,
+                state,
+            };
             count += 1;
         }
-        for &(bound, next, r) in &kids[..count] {
-            if bound <= self.threshold {
+        for kid in &kids[..count] {
+            if kid.bound <= self.threshold {
                 break; // sorted: every later child is pruned too
             }
             if self.nodes >= self.limit && self.best > f64::NEG_INFINITY {
                 self.cut = true;
                 return;
             }
-            let n = next as usize;
+            let n = kid.node as usize;
+            let child_value = value + kid.reward;
             self.earlier[n] += 1;
             if left > 1 && self.best > f64::NEG_INFINITY {
-                let relaxed = value
-                    + r
+                let relaxed = child_value
                     + self
                         .bounds
                         .relaxation(p, n, self.coords[n], left - 1, &self.earlier);
                 if relaxed <= self.threshold {
+                    // Pruned against today's incumbent, so against every later one: a
+                    // later plan in this state is pruned by the table, for less.
+                    self.table.insert(kid.state, left - 1, child_value);
                     self.earlier[n] -= 1;
                     continue;
                 }
             }
-            self.path[depth] = next;
-            self.visit(n, depth + 1, value + r);
+            if left > 1 {
+                self.table.insert(kid.state, left - 1, child_value);
+            }
+            self.path[depth] = kid.node;
+            self.visit(n, depth + 1, child_value, kid.counts);
             self.earlier[n] -= 1;
             if self.cut {
                 return;

@@ -17,6 +17,7 @@
 mod bounds;
 mod branch_bound;
 mod exhaustive;
+mod transposition;
 
 use std::fmt::Debug;
 use std::sync::Arc;
