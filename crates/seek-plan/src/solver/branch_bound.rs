@@ -1,6 +1,7 @@
 //! Branch and bound: the exhaustive tree's optimum without the tree.
 
 use crate::problem::Problem;
+use crate::solver::beam::Beam;
 use crate::solver::bounds::Bounds;
 use crate::solver::transposition::{Key, Transpositions};
 use crate::solver::{Solution, Solver, cells};
@@ -9,6 +10,9 @@ use crate::solver::{Solution, Solver, cells};
 /// fraction of `max(1, |incumbent|)`: far below the `1e-12` to which the result must match
 /// the exhaustive tree, and above the rounding of the bounds' sums.
 const PRUNE_TOLERANCE: f64 = 1e-13;
+
+/// Partial plans per level of the pilot beam that seeds the incumbent.
+const BEAM_WIDTH: usize = 32;
 
 /// Depth-first branch and bound over the scenario tree.
 ///
@@ -19,6 +23,11 @@ const PRUNE_TOLERANCE: f64 = 1e-13;
 /// [`solver`](crate::solver)). Both bounds are admissible for any reward term, so
 /// [`BranchAndBound::exact`] returns the exhaustive tree's optimal value (to `1e-13`
 /// relative).
+///
+/// When the first dive leaves work to do, a pilot beam search (32 partial plans per level,
+/// ranked by the value of a greedy completion) seeds a better incumbent; it runs once the
+/// search has entered as many nodes as the beam will evaluate, so it at most doubles the
+/// work of a search that would have ended soon, and its candidates count as nodes.
 ///
 /// A transposition table skips a partial plan when another one in the same state (cell,
 /// steps left, visit counts) and of no smaller value has been searched: the value of a
@@ -88,6 +97,7 @@ impl Solver for BranchAndBound {
             nodes: 0,
             limit: self.node_limit.unwrap_or(u64::MAX),
             cut: false,
+            beam_at: (BEAM_WIDTH * problem.motion().max_successors() * h) as u64,
         };
         search.visit(problem.start_node(), 0, 0.0, Key::EMPTY);
         Solution {
@@ -137,6 +147,8 @@ struct Search<'a> {
     nodes: u64,
     limit: u64,
     cut: bool,
+    /// The node count at which the pilot beam runs.
+    beam_at: u64,
 }
 
 impl Search<'_> {
@@ -144,6 +156,9 @@ impl Search<'_> {
     /// counts hash to `counts`.
     fn visit(&mut self, node: usize, depth: usize, value: f64, counts: Key) {
         self.nodes += 1;
+        if self.nodes == self.beam_at {
+            self.seed();
+        }
         let p = self.problem;
         let left = p.horizon() - depth;
         if left == 0 {
@@ -224,6 +239,23 @@ impl Search<'_> {
             if self.cut {
                 return;
             }
+        }
+    }
+
+    /// Runs the pilot beam and takes its plan if it beats the incumbent.
+    fn seed(&mut self) {
+        let mut beam = Beam {
+            problem: self.problem,
+            bounds: &mut self.bounds,
+            coords: &self.coords,
+            caps: &self.caps,
+        };
+        let (found, evaluated) = beam.search(BEAM_WIDTH, self.threshold);
+        self.nodes += evaluated;
+        if let Some(found) = found.filter(|f| f.value > self.best) {
+            self.best = found.value;
+            self.threshold = found.value + PRUNE_TOLERANCE * found.value.abs().max(1.0);
+            self.best_path.copy_from_slice(&found.path);
         }
     }
 }

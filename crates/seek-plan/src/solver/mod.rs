@@ -14,6 +14,7 @@
 //! order); among exact ties that may be another plan than the exhaustive tree's, of the same
 //! value.
 
+mod beam;
 mod bounds;
 mod branch_bound;
 mod exhaustive;

@@ -43,7 +43,7 @@ struct Entry {
 }
 
 /// The 128-bit hash of a state, kept up to date as the search moves.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub(crate) struct Key(u64, u64);
 
 /// SplitMix64's finaliser: a bijection of `u64` that mixes every bit into every other.
