@@ -11,8 +11,9 @@
 //!    [`DetectionFunction`], the terminal reward on the expected-rate map, and any term of
 //!    your own) into a [`Problem`];
 //! 3. a [`Solver`]: the exhaustive scenario tree ([`Exhaustive`], the reference), or
-//!    branch and bound ([`BranchAndBound`]), exact with admissible bounds from dynamic
-//!    programming and a decay-aware relaxation, or bounded by a node limit.
+//!    branch and bound ([`BranchAndBound`]), exact with admissible bounds (dynamic
+//!    programming, a decay-aware relaxation, a tour bound), a transposition table and a
+//!    pilot beam for its first incumbent, or bounded by a node limit.
 //!
 //! Parameters come from a configuration as [`BlmpcParams`] and are checked once by
 //! [`BlmpcParams::validate`].

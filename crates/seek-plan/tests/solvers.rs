@@ -64,12 +64,115 @@ prop_compose! {
     }
 }
 
+prop_compose! {
+    /// A decision where the best plans tour: the posterior's mass on 3 to 5 cells within a
+    /// few steps of each other, a faint background on most other cells (so that every
+    /// route collects something, as on a real posterior), and the cells of a visit history
+    /// at zero (as after the detection update), so the transposition table, the tour bound
+    /// and the pilot beam all have work. Horizons up to 7 (6 with 8-connectivity), grids up
+    /// to 9 x 9.
+    fn tour_instance()(w in 3usize..=9, h in 3usize..=9)
+        (w in Just(w), h in Just(h),
+         robot in (0..w, 0..h),
+         center in (0..w, 0..h),
+         eight in prop::bool::weighted(0.25),
+         stay in prop::bool::weighted(0.9),
+         sharp_field in any::<bool>(),
+         long in any::<bool>(),
+         alpha in prop_oneof![3 => Just(0.5), 1 => 0.2f64..0.9],
+         lambda in prop_oneof![Just(0.8), Just(0.0), 0.0f64..2.0],
+         hot in prop::collection::vec(((-2i64..=2, -2i64..=2), 0.05f64..1.0), 3..=5),
+         background in prop_oneof![Just(0.0), Just(0.002), Just(0.02)],
+         noise in prop::collection::vec(0.0f64..1.0, w * h),
+         history in prop::collection::vec(prop::bool::weighted(0.15), w * h))
+        -> Instance
+    {
+        let grid = Grid::new(w, h).unwrap();
+        let robot = Cell::new(robot.0, robot.1);
+        let mut weights: Vec<f64> = noise.iter().map(|u| background * u).collect();
+        for ((dx, dy), mass) in hot {
+            let x = (center.0 as i64 + dx).clamp(0, w as i64 - 1) as usize;
+            let y = (center.1 as i64 + dy).clamp(0, h as i64 - 1) as usize;
+            weights[grid.index(Cell::new(x, y))] += mass;
+        }
+        let mut visits = VisitCounts::new(grid);
+        for (i, _) in history.iter().enumerate().filter(|(_, v)| **v) {
+            visits.visit(grid.cell(i));
+            weights[i] = 0.0;
+        }
+        visits.visit(robot);
+        weights[grid.index(robot)] = 0.0;
+        if !(weights.iter().sum::<f64>() > 0.0) {
+            weights[grid.index(Cell::new(center.0, center.1))] = 1.0;
+        }
+        let connectivity = if eight { Connectivity::Eight } else { Connectivity::Four };
+        let world = World {
+            model: model(grid, sharp_field),
+            motion: Motion::new(connectivity, stay),
+            posterior: Posterior::from_weights(grid, &weights).unwrap(),
+            visits,
+            robot,
+        };
+        let horizon = match (eight, long) {
+            (true, _) => 6,
+            (false, true) => 7,
+            (false, false) => 5,
+        };
+        Instance { world, horizon, alpha, lambda }
+    }
+}
+
 fn params(inst: &Instance) -> BlmpcParams {
     BlmpcParams {
         alpha: inst.alpha,
         lambda: inst.lambda,
         ..BlmpcParams::default()
     }
+}
+
+/// Branch and bound (exact and bounded) against the exhaustive tree on `inst`: the optimum
+/// to 1e-12, legal plans of the horizon's length, and objectives that are the plans'.
+fn check_against_exhaustive(inst: &Instance, limit: u64) -> Result<(), TestCaseError> {
+    let policy = params(inst).validate().unwrap();
+    let state = inst.world.state(None);
+    let problem = policy.problem(&state, inst.horizon).unwrap();
+    let exact = Exhaustive.solve(&problem);
+    let fast = BranchAndBound::exact().solve(&problem);
+    let bounded = BranchAndBound::bounded(limit).solve(&problem);
+    prop_assert!(
+        (exact.value - fast.value).abs() <= 1e-12,
+        "exhaustive {} vs branch and bound {}",
+        exact.value,
+        fast.value
+    );
+    prop_assert!(exact.proven_optimal && fast.proven_optimal);
+    prop_assert!(fast.nodes <= exact.nodes);
+    prop_assert!(bounded.value <= exact.value + 1e-12);
+    if bounded.proven_optimal {
+        prop_assert!((bounded.value - exact.value).abs() <= 1e-12);
+    }
+    for s in [&exact, &fast, &bounded] {
+        prop_assert_eq!(s.steps.len(), inst.horizon);
+        seek_policy::Plan::new(s.steps.clone())
+            .check(inst.world.motion, inst.world.robot)
+            .map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert!(
+            s.steps
+                .iter()
+                .all(|&c| inst.world.model.grid().check(c).is_ok())
+        );
+        prop_assert_eq!(problem.objective(&s.steps), Some(s.value));
+        let paper = inst
+            .world
+            .paper_objective(inst.alpha, inst.lambda, &s.steps);
+        prop_assert!(
+            (paper - s.value).abs() <= 1e-12,
+            "paper {} vs {}",
+            paper,
+            s.value
+        );
+    }
+    Ok(())
 }
 
 proptest! {
@@ -81,32 +184,7 @@ proptest! {
     /// never beats the optimum, and is optimal whenever it says so.
     #[test]
     fn fast_solver_matches_the_exhaustive_tree(inst in instance(), limit in 1u64..200) {
-        let policy = params(&inst).validate().unwrap();
-        let state = inst.world.state(None);
-        let problem = policy.problem(&state, inst.horizon).unwrap();
-        let exact = Exhaustive.solve(&problem);
-        let fast = BranchAndBound::exact().solve(&problem);
-        let bounded = BranchAndBound::bounded(limit).solve(&problem);
-        prop_assert!(
-            (exact.value - fast.value).abs() <= 1e-12,
-            "exhaustive {} vs branch and bound {}", exact.value, fast.value
-        );
-        prop_assert!(exact.proven_optimal && fast.proven_optimal);
-        prop_assert!(fast.nodes <= exact.nodes);
-        prop_assert!(bounded.value <= exact.value + 1e-12);
-        if bounded.proven_optimal {
-            prop_assert!((bounded.value - exact.value).abs() <= 1e-12);
-        }
-        for s in [&exact, &fast, &bounded] {
-            prop_assert_eq!(s.steps.len(), inst.horizon);
-            seek_policy::Plan::new(s.steps.clone())
-                .check(inst.world.motion, inst.world.robot)
-                .map_err(|e| TestCaseError::fail(e.to_string()))?;
-            prop_assert!(s.steps.iter().all(|&c| inst.world.model.grid().check(c).is_ok()));
-            prop_assert_eq!(problem.objective(&s.steps), Some(s.value));
-            let paper = inst.world.paper_objective(inst.alpha, inst.lambda, &s.steps);
-            prop_assert!((paper - s.value).abs() <= 1e-12, "paper {} vs {}", paper, s.value);
-        }
+        check_against_exhaustive(&inst, limit)?;
     }
 
     /// Through the policy, with a random budget: every plan (either solver) pays for its
@@ -144,5 +222,16 @@ proptest! {
             Err(Error::Infeasible { .. }) => prop_assert!(budget < costs.move_time),
             Err(e) => return Err(TestCaseError::fail(e.to_string())),
         }
+    }
+}
+
+proptest! {
+    #![proptest_config(config(300))]
+
+    /// The same on decisions where the best plans tour among a few cells with decaying
+    /// rewards (the transposition table, the pilot beam and the tour bound at work).
+    #[test]
+    fn fast_solver_matches_the_exhaustive_tree_on_tours(inst in tour_instance(), limit in 1u64..2000) {
+        check_against_exhaustive(&inst, limit)?;
     }
 }

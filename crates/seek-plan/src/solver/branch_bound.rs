@@ -3,6 +3,7 @@
 use crate::problem::Problem;
 use crate::solver::beam::Beam;
 use crate::solver::bounds::Bounds;
+use crate::solver::tour::TourBound;
 use crate::solver::transposition::{Key, Transpositions};
 use crate::solver::{Solution, Solver, cells};
 
@@ -14,40 +15,67 @@ const PRUNE_TOLERANCE: f64 = 1e-13;
 /// Partial plans per level of the pilot beam that seeds the incumbent.
 const BEAM_WIDTH: usize = 32;
 
+/// The tour bound is first built after this many nodes, and rebuilt each time the nodes
+/// grow by [`TOUR_GROWTH`], with a budget of [`TOUR_WORK_PER_NODE`] table updates per
+/// node entered so far, up to [`TOUR_MAX_WORK`]: its cost stays a fraction of the search's.
+const TOUR_FIRST: u64 = 1024;
+const TOUR_GROWTH: u64 = 8;
+const TOUR_WORK_PER_NODE: u64 = 64;
+const TOUR_MAX_WORK: u64 = 1 << 24;
+
+/// The budget of the tour bound that the eager mode (tests) builds at the first node:
+/// ample for small problems, and quick in a debug build.
+const EAGER_TOUR_WORK: u64 = 1 << 18;
+
 /// Depth-first branch and bound over the scenario tree.
 ///
 /// Children are explored in decreasing order of their bound (equal bounds in the order of
-/// [`Motion::moves`](seek_core::Motion::moves)), and a child is pruned when its bound does
-/// not beat the incumbent: first the dynamic-programming bound over (cell, remaining
-/// depth), then the decay-aware relaxation (see the bounds in the module docs of
-/// [`solver`](crate::solver)). Both bounds are admissible for any reward term, so
-/// [`BranchAndBound::exact`] returns the exhaustive tree's optimal value (to `1e-13`
-/// relative).
+/// [`Motion::moves`](seek_core::Motion::moves)), and a child is pruned when a bound does
+/// not beat the incumbent: the dynamic-programming bound over (cell, remaining depth),
+/// then the tour bound once built, then the decay-aware relaxation (see the bounds in the
+/// module docs of [`solver`](crate::solver)). Every bound is admissible for any reward
+/// term, so [`BranchAndBound::exact`] returns the exhaustive tree's optimal value (to
+/// `1e-13` relative).
 ///
-/// When the first dive leaves work to do, a pilot beam search (32 partial plans per level,
-/// ranked by the value of a greedy completion) seeds a better incumbent; it runs once the
-/// search has entered as many nodes as the beam will evaluate, so it at most doubles the
-/// work of a search that would have ended soon, and its candidates count as nodes.
+/// What makes the hard decisions (long horizons, posterior mass on a few nearby cells,
+/// best plans that tour among them revisiting each with decaying rewards) tractable:
 ///
-/// A transposition table skips a partial plan when another one in the same state (cell,
-/// steps left, visit counts) and of no smaller value has been searched: the value of a
-/// plan depends on its visit counts only, so tours that reach the same counts in another
-/// order are searched once. The table has a bounded size (at most 32 MiB) and forgets
-/// states when full, which costs search, never correctness.
+/// - a **transposition table** skips a partial plan when another one in the same state
+///   (cell, steps left, visit counts) and of no smaller value has been searched: a plan's
+///   value depends on its visit counts only, so tours that reach the same counts in
+///   another order are searched once. Its size is bounded (at most 32 MiB); when full it
+///   forgets states, which costs search, never correctness;
+/// - a **pilot beam** (32 partial plans per level, ranked by the value of a greedy
+///   completion) seeds the incumbent once the search has entered as many nodes as the
+///   beam evaluates, so quick searches never pay for it; its candidates count as nodes;
+/// - the **tour bound** (exact decay at the few cells of largest reward, exact travel
+///   between them, every other step at a flat price) is built after 1024 nodes and
+///   rebuilt larger each time the nodes grow eightfold, with a budget of table updates
+///   proportional to the nodes so far, so its cost stays a fraction of the search's.
+///
+/// Everything is scheduled by node counts, never by time, so a solve is deterministic.
 ///
 /// [`BranchAndBound::bounded`] stops after a node limit and returns its best plan so far,
 /// with `proven_optimal = false` when the limit cut the search. The first plan (one dive to
-/// a leaf) is always completed, so the limit may be exceeded by at most the horizon.
+/// a leaf) is always completed, so the limit may be exceeded by at most the horizon; the
+/// pilot beam runs only if it fits within the limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct BranchAndBound {
     node_limit: Option<u64>,
+    /// Run the pilot beam and build the largest tour bound at the first nodes, for tests
+    /// of small problems that the schedule would never reach.
+    eager: bool,
 }
 
 impl BranchAndBound {
-    /// The exact solver: searches until optimality is proven.
+    /// The exact solver: searches until optimality is proven, however long that takes (see
+    /// [`BranchAndBound::bounded`] for a cap on the work).
     #[must_use]
     pub const fn exact() -> Self {
-        Self { node_limit: None }
+        Self {
+            node_limit: None,
+            eager: false,
+        }
     }
 
     /// The bounded solver: at most about `node_limit` nodes.
@@ -55,6 +83,16 @@ impl BranchAndBound {
     pub const fn bounded(node_limit: u64) -> Self {
         Self {
             node_limit: Some(node_limit),
+            eager: false,
+        }
+    }
+
+    /// The same solver with the pilot beam and the largest tour bound at the first nodes.
+    #[cfg(test)]
+    pub(crate) const fn eager(self) -> Self {
+        Self {
+            eager: true,
+            ..self
         }
     }
 
@@ -81,6 +119,18 @@ impl Solver for BranchAndBound {
                 (c.x as i32 - start.x as i32, c.y as i32 - start.y as i32)
             })
             .collect();
+        // The beam evaluates at most this many candidates; it runs once the search has
+        // entered as many nodes, and only if it fits within the limit.
+        let beam_size = (BEAM_WIDTH * problem.motion().max_successors() * h) as u64;
+        let limit = self.node_limit.unwrap_or(u64::MAX);
+        let beam_at = if beam_size.saturating_mul(2) > limit {
+            u64::MAX
+        } else if self.eager {
+            2
+        } else {
+            beam_size
+        };
+        let tour_at = if self.eager { 1 } else { TOUR_FIRST };
         let mut search = Search {
             problem,
             bounds: Bounds::new(problem),
@@ -95,9 +145,19 @@ impl Solver for BranchAndBound {
             best: f64::NEG_INFINITY,
             threshold: f64::NEG_INFINITY,
             nodes: 0,
-            limit: self.node_limit.unwrap_or(u64::MAX),
+            limit,
             cut: false,
-            beam_at: (BEAM_WIDTH * problem.motion().max_successors() * h) as u64,
+            beam_at,
+            tour: None,
+            tour_at,
+            tour_work_per_node: if self.eager {
+                EAGER_TOUR_WORK
+            } else {
+                TOUR_WORK_PER_NODE
+            },
+            next_event: tour_at.min(beam_at),
+            levels: vec![0; h + 1],
+            excesses: vec![0.0; h + 1],
         };
         search.visit(problem.start_node(), 0, 0.0, Key::EMPTY);
         Solution {
@@ -147,8 +207,18 @@ struct Search<'a> {
     nodes: u64,
     limit: u64,
     cut: bool,
-    /// The node count at which the pilot beam runs.
+    /// The node count at which the pilot beam runs (`u64::MAX` once it has).
     beam_at: u64,
+    tour: Option<TourBound>,
+    /// The node count at which the tour bound is next (re)built.
+    tour_at: u64,
+    /// Its budget of table updates per node entered.
+    tour_work_per_node: u64,
+    /// The smaller of `beam_at` and `tour_at`.
+    next_event: u64,
+    /// The tour bound's level index and total excess of `path[..d]`, at `d`.
+    levels: Vec<usize>,
+    excesses: Vec<f64>,
 }
 
 impl Search<'_> {
@@ -156,8 +226,8 @@ impl Search<'_> {
     /// counts hash to `counts`.
     fn visit(&mut self, node: usize, depth: usize, value: f64, counts: Key) {
         self.nodes += 1;
-        if self.nodes == self.beam_at {
-            self.seed();
+        if self.nodes >= self.next_event {
+            self.events(depth);
         }
         let p = self.problem;
         let left = p.horizon() - depth;
@@ -216,8 +286,28 @@ impl Search<'_> {
             }
             let n = kid.node as usize;
             let child_value = value + kid.reward;
+            let (level_step, spent) = self
+                .tour
+                .as_ref()
+                .map_or((0, 0.0), |t| t.visit(n, self.earlier[n]));
             self.earlier[n] += 1;
             if left > 1 && self.best > f64::NEG_INFINITY {
+                if let Some(tour) = &self.tour {
+                    let toured = child_value
+                        + tour.bound(
+                            n,
+                            self.coords[n],
+                            left - 1,
+                            self.levels[depth] + level_step,
+                            &self.earlier,
+                            self.excesses[depth] - spent,
+                        );
+                    if toured <= self.threshold {
+                        self.table.insert(kid.state, left - 1, child_value);
+                        self.earlier[n] -= 1;
+                        continue;
+                    }
+                }
                 let relaxed = child_value
                     + self
                         .bounds
@@ -234,12 +324,50 @@ impl Search<'_> {
                 self.table.insert(kid.state, left - 1, child_value);
             }
             self.path[depth] = kid.node;
+            self.levels[depth + 1] = self.levels[depth] + level_step;
+            self.excesses[depth + 1] = self.excesses[depth] - spent;
             self.visit(n, depth + 1, child_value, kid.counts);
             self.earlier[n] -= 1;
             if self.cut {
                 return;
             }
         }
+    }
+
+    /// What is due at this node count, entering `path[..depth]`: the pilot beam, a
+    /// (re)build of the tour bound.
+    fn events(&mut self, depth: usize) {
+        if self.nodes >= self.beam_at {
+            self.beam_at = u64::MAX;
+            self.seed();
+        }
+        if self.nodes >= self.tour_at {
+            let work = self
+                .nodes
+                .saturating_mul(self.tour_work_per_node)
+                .min(TOUR_MAX_WORK);
+            self.tour_at = if work < TOUR_MAX_WORK {
+                self.nodes.saturating_mul(TOUR_GROWTH)
+            } else {
+                u64::MAX
+            };
+            let work = usize::try_from(work).unwrap_or(usize::MAX);
+            if let Some(tour) = TourBound::new(self.problem, work, self.tour.as_ref()) {
+                // The level and excess of every prefix of the current path, which the
+                // search backtracks through.
+                let mut counts = vec![0u32; self.problem.node_count()];
+                (self.levels[0], self.excesses[0]) = tour.empty();
+                for (i, &node) in self.path[..depth].iter().enumerate() {
+                    let node = node as usize;
+                    let (step, spent) = tour.visit(node, counts[node]);
+                    counts[node] += 1;
+                    self.levels[i + 1] = self.levels[i] + step;
+                    self.excesses[i + 1] = self.excesses[i] - spent;
+                }
+                self.tour = Some(tour);
+            }
+        }
+        self.next_event = self.beam_at.min(self.tour_at);
     }
 
     /// Runs the pilot beam and takes its plan if it beats the incumbent.

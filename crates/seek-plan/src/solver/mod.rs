@@ -3,8 +3,9 @@
 //! | solver | result | cost |
 //! |---|---|---|
 //! | [`Exhaustive`] | the optimum (the reference: every move sequence, the paper's scenario tree) | `b^I` leaves, `b` = moves per step |
-//! | [`BranchAndBound::exact`] | the same optimal value, proven | a small fraction of the tree |
+//! | [`BranchAndBound::exact`] | the same optimal value, proven | a small fraction of the tree; no limit |
 //! | [`BranchAndBound::bounded`] | the best plan within a node limit; says whether it is proven optimal | at most the limit (plus one dive) |
+
 //!
 //! Tie-breaking is deterministic. The exhaustive tree visits children in the order of
 //! [`Motion::moves`](seek_core::Motion::moves) and replaces its incumbent only on a strictly
@@ -18,7 +19,11 @@ mod beam;
 mod bounds;
 mod branch_bound;
 mod exhaustive;
+mod tour;
 mod transposition;
+
+#[cfg(test)]
+mod tests;
 
 use std::fmt::Debug;
 use std::sync::Arc;

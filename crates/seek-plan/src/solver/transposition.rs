@@ -154,7 +154,7 @@ impl Transpositions {
     }
 
     fn grow(&mut self) {
-        let old = std::mem::replace(&mut self.entries, vec![Entry::default(); 0]);
+        let old = std::mem::take(&mut self.entries);
         self.entries = vec![Entry::default(); old.len() * 2];
         self.stored = 0;
         for e in old.into_iter().filter(|e| e.left != 0) {
