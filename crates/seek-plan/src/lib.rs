@@ -13,7 +13,8 @@
 //! 3. a [`Solver`]: the exhaustive scenario tree ([`Exhaustive`], the reference), or
 //!    branch and bound ([`BranchAndBound`]), exact with admissible bounds (dynamic
 //!    programming, a decay-aware relaxation, a tour bound), a transposition table and a
-//!    pilot beam for its first incumbent, or bounded by a node limit.
+//!    pilot beam for its first incumbent, or bounded by a node limit; the policy's default
+//!    stops at a safety node limit, so no decision runs unbounded.
 //!
 //! Parameters come from a configuration as [`BlmpcParams`] and are checked once by
 //! [`BlmpcParams::validate`].
@@ -92,7 +93,7 @@ pub mod solver;
 pub use detection::{DetectionFunction, Geometric};
 pub use error::{Error, Result};
 pub use horizon::{EntropyUnit, planning_horizon, steps_within_budget};
-pub use params::{BlmpcParams, MAX_HORIZON_LIMIT, SolverKind};
+pub use params::{BlmpcParams, DEFAULT_SAFETY_NODE_LIMIT, MAX_HORIZON_LIMIT, SolverKind};
 pub use policy::BlmpcPolicy;
 pub use problem::Problem;
 pub use reward::{

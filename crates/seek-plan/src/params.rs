@@ -14,11 +14,21 @@ use crate::solver::{BranchAndBound, Exhaustive, Solver};
 /// The largest `max_horizon` accepted: the reward tables of a window grow as `I^3`.
 pub const MAX_HORIZON_LIMIT: usize = 200;
 
+/// The default `safety_node_limit`: the exact solver's search is cut after this many nodes.
+/// No decision of the paper's Table I scenarios needs more than a small fraction of it
+/// (`docs/performance.md`, Planner), so it only ever stops a pathological decision, after
+/// tens of seconds instead of an unbounded time.
+pub const DEFAULT_SAFETY_NODE_LIMIT: u64 = 20_000_000;
+
 /// Which solver of the MPC problem (11) the policy uses (config key `solver`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SolverKind {
-    /// `"branch-and-bound"` (the default): exact, and fast.
+    /// `"branch-and-bound"` (the default): exact, and fast. A safety net bounds its work:
+    /// after `safety_node_limit` nodes (default [`DEFAULT_SAFETY_NODE_LIMIT`]) it returns
+    /// its best plan so far with `proven_optimal = false` (deterministic: nodes are
+    /// counted, time is not). For a search without any limit, give the policy
+    /// [`BranchAndBound::exact`] with [`BlmpcPolicy::with_solver`](crate::BlmpcPolicy::with_solver).
     #[default]
     BranchAndBound,
     /// `"exhaustive"`: the full scenario tree, the reference; `b^I` leaves, so only for
@@ -68,6 +78,11 @@ pub struct BlmpcParams {
     pub solver: SolverKind,
     /// Node limit of the `"bounded"` solver; `>= 1`. Default 1 000 000.
     pub node_limit: u64,
+    /// Safety net of the `"branch-and-bound"` solver: the nodes after which it stops and
+    /// returns its best plan with `proven_optimal = false`; `>= 1`. Default
+    /// [`DEFAULT_SAFETY_NODE_LIMIT`] (20 000 000), far above what the paper's scenarios
+    /// need.
+    pub safety_node_limit: u64,
 }
 
 impl Default for BlmpcParams {
@@ -81,6 +96,7 @@ impl Default for BlmpcParams {
             horizon_entropy: EntropyUnit::Bits,
             solver: SolverKind::BranchAndBound,
             node_limit: 1_000_000,
+            safety_node_limit: DEFAULT_SAFETY_NODE_LIMIT,
         }
     }
 }
@@ -117,8 +133,15 @@ impl BlmpcParams {
         if self.node_limit == 0 {
             return Err(parameter("node_limit", self.node_limit, "must be >= 1"));
         }
+        if self.safety_node_limit == 0 {
+            return Err(parameter(
+                "safety_node_limit",
+                self.safety_node_limit,
+                "must be >= 1",
+            ));
+        }
         let solver: Arc<dyn Solver> = match self.solver {
-            SolverKind::BranchAndBound => Arc::new(BranchAndBound::exact()),
+            SolverKind::BranchAndBound => Arc::new(BranchAndBound::bounded(self.safety_node_limit)),
             SolverKind::Exhaustive => Arc::new(Exhaustive),
             SolverKind::Bounded => Arc::new(BranchAndBound::bounded(self.node_limit)),
         };
@@ -148,6 +171,7 @@ mod tests {
         assert_eq!(p.max_horizon, 40);
         assert_eq!(p.horizon_entropy, EntropyUnit::Bits);
         assert_eq!(p.solver, SolverKind::BranchAndBound);
+        assert_eq!(p.safety_node_limit, DEFAULT_SAFETY_NODE_LIMIT);
         assert!(p.validate().is_ok());
     }
 
@@ -204,6 +228,13 @@ mod tests {
             }),
             "node_limit must be >= 1, got 0"
         );
+        assert_eq!(
+            message(BlmpcParams {
+                safety_node_limit: 0,
+                ..d()
+            }),
+            "safety_node_limit must be >= 1, got 0"
+        );
         // Boundaries that are allowed.
         assert!(
             BlmpcParams {
@@ -222,7 +253,8 @@ mod tests {
     fn config_keys_deserialise() {
         let p: BlmpcParams = toml::from_str(
             "alpha = 0.25\nlambda = 1.5\nkappa = 8.0\nmeasurement_cost = 4.0\nmax_horizon = 12\n\
-             horizon_entropy = \"nats\"\nsolver = \"exhaustive\"\nnode_limit = 5\n",
+             horizon_entropy = \"nats\"\nsolver = \"exhaustive\"\nnode_limit = 5\n\
+             safety_node_limit = 7\n",
         )
         .unwrap();
         assert_eq!(
@@ -236,6 +268,7 @@ mod tests {
                 horizon_entropy: EntropyUnit::Nats,
                 solver: SolverKind::Exhaustive,
                 node_limit: 5,
+                safety_node_limit: 7,
             }
         );
         let empty: BlmpcParams = toml::from_str("").unwrap();

@@ -58,7 +58,10 @@ const EAGER_TOUR_WORK: u64 = 1 << 18;
 /// [`BranchAndBound::bounded`] stops after a node limit and returns its best plan so far,
 /// with `proven_optimal = false` when the limit cut the search. The first plan (one dive to
 /// a leaf) is always completed, so the limit may be exceeded by at most the horizon; the
-/// pilot beam runs only if it fits within the limit.
+/// pilot beam runs only if it fits within the limit. The policy's default solver (config
+/// `solver = "branch-and-bound"`) is this bounded search with the safety limit
+/// [`BlmpcParams::safety_node_limit`](crate::BlmpcParams::safety_node_limit), so that no
+/// decision runs unbounded; [`BranchAndBound::exact`] has no limit at all.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct BranchAndBound {
     node_limit: Option<u64>,

@@ -5,6 +5,11 @@
 //! | [`Exhaustive`] | the optimum (the reference: every move sequence, the paper's scenario tree) | `b^I` leaves, `b` = moves per step |
 //! | [`BranchAndBound::exact`] | the same optimal value, proven | a small fraction of the tree; no limit |
 //! | [`BranchAndBound::bounded`] | the best plan within a node limit; says whether it is proven optimal | at most the limit (plus one dive) |
+//!
+//! The policy's default, `solver = "branch-and-bound"`, is [`BranchAndBound::bounded`] with
+//! a safety limit far above what the paper's scenarios need
+//! ([`DEFAULT_SAFETY_NODE_LIMIT`](crate::DEFAULT_SAFETY_NODE_LIMIT)): exact in practice,
+//! and never unbounded.
 
 //!
 //! Tie-breaking is deterministic. The exhaustive tree visits children in the order of
