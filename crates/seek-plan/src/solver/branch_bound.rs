@@ -138,9 +138,7 @@ impl Solver for BranchAndBound {
             problem,
             bounds: Bounds::new(problem),
             coords,
-            caps: (0..problem.node_count())
-                .map(|x| spent_after(problem, x))
-                .collect(),
+            caps: vec![UNKNOWN; problem.node_count()],
             table: Transpositions::default(),
             earlier: vec![0; problem.node_count()],
             path: vec![0; h],
@@ -182,6 +180,9 @@ fn spent_after(p: &Problem, node: usize) -> u32 {
         .map_or(0, |j| j as u32 + 1)
 }
 
+/// A cap not computed yet.
+const UNKNOWN: u32 = u32::MAX;
+
 /// A child of a search node: its bound, cell, step reward, and hashes.
 #[derive(Debug, Clone, Copy, Default)]
 struct Child {
@@ -198,7 +199,8 @@ struct Search<'a> {
     problem: &'a Problem,
     bounds: Bounds,
     coords: Vec<(i32, i32)>,
-    /// [`spent_after`] of every node.
+    /// [`spent_after`] of every node, computed on first use ([`UNKNOWN`] until then: quick
+    /// searches touch few nodes of the window).
     caps: Vec<u32>,
     table: Transpositions,
     earlier: Vec<u32>,
@@ -256,6 +258,9 @@ impl Search<'_> {
             let r = p.step_reward(n, earlier as usize);
             let hot = self.earlier[hot_cell] + u32::from(n == hot_cell);
             let bound = value + r + self.bounds.dp(n, left - 1, hot);
+            if self.caps[n] == UNKNOWN {
+                self.caps[n] = spent_after(p, n);
+            }
             let child_counts = if earlier < self.caps[n] {
                 counts.with_visit(n, earlier)
             } else {
@@ -375,6 +380,11 @@ impl Search<'_> {
 
     /// Runs the pilot beam and takes its plan if it beats the incumbent.
     fn seed(&mut self) {
+        for (node, cap) in self.caps.iter_mut().enumerate() {
+            if *cap == UNKNOWN {
+                *cap = spent_after(self.problem, node);
+            }
+        }
         let mut beam = Beam {
             problem: self.problem,
             bounds: &mut self.bounds,

@@ -24,7 +24,7 @@
 //! search, never correctness. Everything is a function of the search order, never of time.
 
 /// Entries of the table when it is first needed.
-const MIN_ENTRIES: usize = 1 << 10;
+const MIN_ENTRIES: usize = 1 << 6;
 
 /// The largest table: `32 * 2^20` bytes, 32 MiB.
 pub(crate) const MAX_ENTRIES: usize = 1 << 20;
