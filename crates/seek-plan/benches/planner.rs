@@ -2,7 +2,10 @@
 //! with five measurements of the paper's plume, `PlumeParams::default()`,
 //! `PoissonSensor::new(5.0)`): the exhaustive scenario tree beside branch and bound for
 //! horizons 2..12, and a full BLMPC decision (update, entropy, horizon, expected-rate map,
-//! reward tables, solve) at horizon 20. Written up in `docs/performance.md`.
+//! reward tables, solve) at horizon 20; and two hard decisions of the Table I scenario with
+//! wind (`solve/hard`), replayed from their episodes: the one that once ran for over 15
+//! minutes (horizon 31, mass spread over a few nearby cells) and a wider-spread one
+//! (horizon 16). Written up in `docs/performance.md`.
 
 use std::hint::black_box;
 use std::sync::Arc;
@@ -14,6 +17,9 @@ use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
 use seek_field::{PlumeParams, PoissonSensor};
 use seek_plan::{BlmpcParams, BranchAndBound, Exhaustive, Solver};
 use seek_policy::{Costs, Policy, SearchState};
+
+#[path = "../tests/common/table1.rs"]
+mod table1;
 
 const HORIZONS: std::ops::RangeInclusive<usize> = 2..=12;
 
@@ -97,6 +103,27 @@ fn solvers(c: &mut Criterion) {
     group.finish();
 }
 
+fn hard(c: &mut Criterion) {
+    let policy = BlmpcParams::default().validate().unwrap();
+    let cases = [
+        ("table1-hard-31", table1::HARD),
+        ("table1-spread-16", table1::SPREAD),
+    ];
+    let mut group = c.benchmark_group("solve/hard");
+    group.sample_size(10);
+    for (name, walk) in cases {
+        let d = table1::Decision::replay(walk);
+        let state = d.state();
+        let problem = policy
+            .problem(&state, policy.horizon(&state).unwrap())
+            .unwrap();
+        group.bench_with_input(BenchmarkId::from_parameter(name), &problem, |b, p| {
+            b.iter(|| black_box(BranchAndBound::exact().solve(black_box(p))));
+        });
+    }
+    group.finish();
+}
+
 fn decision(c: &mut Criterion) {
     let world = World::new();
     // kappa large enough that eq. (10) gives the clamp, 20 steps, at this entropy.
@@ -122,5 +149,5 @@ fn decision(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, solvers, decision);
+criterion_group!(benches, solvers, hard, decision);
 criterion_main!(benches);

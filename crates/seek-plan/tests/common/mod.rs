@@ -10,6 +10,8 @@ use seek_core::{Cell, Grid, Motion, VisitCounts};
 use seek_field::{ExponentialParams, Field, PlumeParams, PoissonSensor};
 use seek_policy::{Costs, SearchState};
 
+pub mod table1;
+
 /// A fixed-seed configuration: the same cases every run; failures persist in
 /// `tests/*.proptest-regressions` and replay first.
 pub fn config(cases: u32) -> Config {
