@@ -50,7 +50,8 @@ pub struct Solution {
     pub value: f64,
     /// Whether the solver proved that no plan has a greater value (up to its tolerance).
     pub proven_optimal: bool,
-    /// Search-tree nodes entered (the root and every partial plan, leaves included).
+    /// Search-tree nodes entered (the root and every partial plan, leaves included; for
+    /// branch and bound also the partial plans its pilot beam evaluated).
     pub nodes: u64,
 }
 
