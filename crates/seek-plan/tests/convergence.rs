@@ -172,10 +172,10 @@ fn failures(make: impl Fn(Cell) -> Box<dyn Policy>) -> Vec<(u64, usize)> {
         .collect()
 }
 
-/// The paper's parameters with the horizon clamped to 10 steps: eq. (10) asks for up to 40,
-/// and on these small grids a spread posterior (H ~ 3 bits, several cells of similar
-/// probability) at horizon 15 already costs the exact search 10^7 nodes; the theorem holds
-/// for any horizon rule.
+/// The paper's parameters with the horizon clamped to 10 steps, which keeps this test quick
+/// in a debug build: eq. (10) asks for up to 15 on these small grids, where a spread
+/// posterior (H ~ 3 bits, several cells of similar probability) costs the exact search up
+/// to ~2.5 x 10^5 nodes (`docs/performance.md`); the theorem holds for any horizon rule.
 fn params() -> BlmpcParams {
     BlmpcParams {
         max_horizon: 10,
