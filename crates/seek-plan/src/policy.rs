@@ -87,13 +87,12 @@ impl BlmpcPolicy {
     /// # Errors
     /// [`Error::Infeasible`] when not even one step fits the budget.
     pub fn horizon(&self, state: &SearchState<'_>) -> Result<usize> {
+        self.horizon_with_entropy(state, self.entropy(state))
+    }
+
+    fn horizon_with_entropy(&self, state: &SearchState<'_>, entropy: f64) -> Result<usize> {
         let p = &self.params;
-        let eq10 = planning_horizon(
-            p.kappa,
-            p.measurement_cost,
-            self.entropy(state),
-            p.max_horizon,
-        );
+        let eq10 = planning_horizon(p.kappa, p.measurement_cost, entropy, p.max_horizon);
         Ok(eq10.min(steps_within_budget(state.costs, state.budget_left)?))
     }
 
@@ -143,8 +142,9 @@ impl BlmpcPolicy {
     /// # Errors
     /// As [`BlmpcPolicy::horizon`] and [`BlmpcPolicy::problem`].
     pub fn solve(&self, state: &SearchState<'_>) -> Result<Solution> {
-        let horizon = self.horizon(state)?;
-        let problem = self.problem_with_entropy(state, horizon, self.entropy(state))?;
+        let entropy = self.entropy(state);
+        let horizon = self.horizon_with_entropy(state, entropy)?;
+        let problem = self.problem_with_entropy(state, horizon, entropy)?;
         Ok(self.solver.solve(&problem))
     }
 }
