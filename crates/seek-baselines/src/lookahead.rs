@@ -13,7 +13,7 @@
 //! S0 = sum w L          = (1 - p_end) p_hat(z | x')      (p_hat on the conditioned belief)
 //! S1 = sum (w ln w) L
 //! S2 = sum w (L ln L)
-//! S3 = sum (w d) L
+//! S3 = sum w (L d)
 //! ```
 //!
 //! so that the updated belief `w L / S0` has entropy `H_z = ln S0 - (S1 + S2) / S0` (nats)
@@ -35,8 +35,9 @@
 //!   for a translation-invariant field (never recomputed per call); other fields go through
 //!   [`GridRows`] and are evaluated per call.
 //! - Infotaxis needs no logarithm of the posterior (the identity above); space-aware
-//!   infotaxis computes `pi ln pi` once per decision with a vectorised logarithm; `w d` is
-//!   formed in the loop from `|x - x'.x|` and the row's `|y - x'.y|`.
+//!   infotaxis computes `pi ln pi` once per decision with a vectorised logarithm, and reads
+//!   `L d` from a third cached table ([`ObservationModel::distance_terms`]): `L` and `d`
+//!   depend on `theta - x'` only, so their product is tabulated once per outcome.
 //! - For a categorical sensor (truncated, binary) `sum_z L = 1` for every source, so the last
 //!   outcome's `S0`, `S1`, `S3` are the totals less the other outcomes' (an absolute error of
 //!   about `1e-16`, which that outcome's small weight then multiplies) and only its `S2` takes
@@ -241,19 +242,18 @@ impl<S: Simd, const VECS: usize> Clone for Acc<S, VECS> {
 impl<S: Simd, const VECS: usize> Copy for Acc<S, VECS> {}
 
 /// One row of one candidate: the posterior `w` (with the candidate's own cell zeroed) and,
-/// where used, `w ln w` (likewise), `|x - x'.x|` (`ax`) and `|y - x'.y|` (`dy`), the
-/// likelihood `l` and `l ln l` (`t`), all of the grid's width (unused ones: any such slice).
+/// where used, `w ln w` (likewise), the likelihood `l`, `l ln l` (`t`) and
+/// `l |theta - x'|_1` (`ld`), all of the grid's width (unused ones: any such slice).
 struct Row<'s> {
     w: &'s [f64],
     wlnw: &'s [f64],
-    ax: &'s [f64],
-    dy: f64,
     l: &'s [f64],
     t: &'s [f64],
+    ld: &'s [f64],
 }
 
 /// Adds one row to a candidate's accumulators: with `L` `s0 += w l`, with `S2` `s2 += w t`,
-/// with `FULL` (and `L`) `s1 += wlnw l` and `s3 += (w (ax + dy)) l`. The accumulators are a local copy,
+/// with `FULL` (and `L`) `s1 += wlnw l` and `s3 += w ld`. The accumulators are a local copy,
 /// so they stay in registers, and every one is indexed statically.
 #[inline(always)]
 fn accumulate<S: Simd, const VECS: usize, const L: bool, const S2: bool, const FULL: bool>(
@@ -269,8 +269,7 @@ fn accumulate<S: Simd, const VECS: usize, const L: bool, const S2: bool, const F
     let (lh, _) = S::as_simd_f64s(&g.l[..main]);
     let (th, _) = S::as_simd_f64s(&g.t[..main]);
     let (ah, _) = S::as_simd_f64s(&g.wlnw[..main]);
-    let (dh, _) = S::as_simd_f64s(&g.ax[..main]);
-    let dy = simd.splat_f64s(g.dy);
+    let (dh, _) = S::as_simd_f64s(&g.ld[..main]);
     let full = wh.len() / VECS * VECS;
     let blocks = wh[..full]
         .chunks_exact(VECS)
@@ -288,8 +287,7 @@ fn accumulate<S: Simd, const VECS: usize, const L: bool, const S2: bool, const F
             }
             if L && FULL {
                 a.s1[k] = simd.mul_add_f64s(wl[k], l[k], a.s1[k]);
-                let wd = simd.mul_f64s(w[k], simd.add_f64s(d[k], dy));
-                a.s3[k] = simd.mul_add_f64s(wd, l[k], a.s3[k]);
+                a.s3[k] = simd.mul_add_f64s(w[k], d[k], a.s3[k]);
             }
         }
     }
@@ -305,8 +303,7 @@ fn accumulate<S: Simd, const VECS: usize, const L: bool, const S2: bool, const F
             }
             if L && FULL {
                 a.s1[k] = simd.mul_add_f64s(ah[full + k], l, a.s1[k]);
-                let wd = simd.mul_f64s(w, simd.add_f64s(dh[full + k], dy));
-                a.s3[k] = simd.mul_add_f64s(wd, l, a.s3[k]);
+                a.s3[k] = simd.mul_add_f64s(w, dh[full + k], a.s3[k]);
             }
         }
     }
@@ -322,7 +319,7 @@ fn accumulate<S: Simd, const VECS: usize, const L: bool, const S2: bool, const F
             }
             if L && FULL {
                 a.tail[1][j] = g.wlnw[i].mul_add(l, a.tail[1][j]);
-                a.tail[3][j] = (w * (g.ax[i] + g.dy)).mul_add(l, a.tail[3][j]);
+                a.tail[3][j] = w.mul_add(g.ld[i], a.tail[3][j]);
             }
         }
     }
@@ -362,7 +359,7 @@ struct Pass<'k, const NC: usize, const VECS: usize, const L: bool, const S2: boo
     l: &'k [GridRows<'k>; NC],
     t: &'k [GridRows<'k>; NC],
     wlnw: &'k [f64],
-    ax: [&'k [f64]; NC],
+    ld: &'k [GridRows<'k>; NC],
 }
 
 impl<const NC: usize, const VECS: usize, const L: bool, const S2: bool, const FULL: bool> WithSimd
@@ -416,10 +413,9 @@ impl<const NC: usize, const VECS: usize, const L: bool, const S2: bool, const FU
                     } else {
                         wlnw
                     },
-                    ax: if FULL { self.ax[i] } else { w },
-                    dy: y.abs_diff(self.cands[i].y) as f64,
                     l: if L { self.l[i].row(y) } else { w },
                     t: if S2 { self.t[i].row(y) } else { w },
+                    ld: if FULL { self.ld[i].row(y) } else { w },
                 };
                 accumulate::<S, VECS, L, S2, FULL>(simd, &mut acc[i], &row);
             }
@@ -712,15 +708,7 @@ impl<'a> Lookahead<'a> {
                     outcomes: Vec::new(),
                 }
             });
-            // |x - x'.x| per candidate, and the totals sum pi |theta - x'|_1 from the marginals.
-            let ax: Vec<Vec<f64>> = if FULL {
-                cands[..real]
-                    .iter()
-                    .map(|c| (0..grid.width()).map(|x| x.abs_diff(c.x) as f64).collect())
-                    .collect()
-            } else {
-                Vec::new()
-            };
+            // The totals sum pi |theta - x'|_1, from the marginals.
             let wd_totals: Vec<f64> = if FULL && complement {
                 let (rows, cols) = self.marginals();
                 cands[..real]
@@ -758,11 +746,14 @@ impl<'a> Lookahead<'a> {
                         }
                     }
                 });
-                let ax_rows: [&[f64]; NC] = std::array::from_fn(|i| {
+                let ld: [GridRows<'_>; NC] = std::array::from_fn(|i| {
                     if FULL {
-                        ax[i.min(real - 1)].as_slice()
+                        self.model.distance_terms(z, cands[i])
                     } else {
-                        &[]
+                        GridRows::Dense {
+                            grid,
+                            values: Vec::new(),
+                        }
                     }
                 });
                 let rest: [Sums; NC] = if complement && z + 1 == outcomes {
@@ -775,7 +766,7 @@ impl<'a> Lookahead<'a> {
                             l: &t,
                             t: &t,
                             wlnw,
-                            ax: ax_rows,
+                            ld: &ld,
                         })
                     } else {
                         [Sums::default(); NC]
@@ -811,7 +802,7 @@ impl<'a> Lookahead<'a> {
                         l: &l,
                         t: &t,
                         wlnw,
-                        ax: ax_rows,
+                        ld: &ld,
                     })
                 };
                 for (i, run) in state[..real].iter_mut().enumerate() {

@@ -37,6 +37,7 @@ pub struct ObservationModel {
     likelihood_tables: Vec<OnceLock<OffsetTable>>,
     log_likelihood_tables: Vec<OnceLock<OffsetTable>>,
     entropy_term_tables: Vec<OnceLock<OffsetTable>>,
+    distance_term_tables: Vec<OnceLock<OffsetTable>>,
     fft: OnceLock<FftConvolver>,
 }
 
@@ -101,6 +102,7 @@ impl ObservationModel {
             likelihood_tables: (0..cached).map(|_| OnceLock::new()).collect(),
             log_likelihood_tables: (0..cached).map(|_| OnceLock::new()).collect(),
             entropy_term_tables: (0..cached).map(|_| OnceLock::new()).collect(),
+            distance_term_tables: (0..cached).map(|_| OnceLock::new()).collect(),
             fft: OnceLock::new(),
         })
     }
@@ -244,6 +246,33 @@ impl ObservationModel {
         Some(slot.get_or_init(|| {
             OffsetTable::from_fn(self.grid, |dx, dy| {
                 entropy_term(self.sensor.as_ref(), z, kernel.get(dx, dy))
+            })
+        }))
+    }
+
+    /// `p_theta(z | at) |theta - at|_1` for every source cell `theta`: the per-source term of
+    /// `sum_theta pi(theta) p |theta - at|_1`, the mean Manhattan distance to `at` of an
+    /// updated posterior without forming it (space-aware infotaxis).
+    #[must_use]
+    pub fn distance_terms(&self, z: u32, at: Cell) -> GridRows<'_> {
+        if let Some(table) = self.distance_term_table(z) {
+            return GridRows::Window { table, at };
+        }
+        self.dense(|theta| {
+            let d = (theta.x.abs_diff(at.x) + theta.y.abs_diff(at.y)) as f64;
+            self.sensor.likelihood(z, self.rate(theta, at)) * d
+        })
+    }
+
+    /// The cached table `p(z | R(offset)) |offset|_1`, as
+    /// [`ObservationModel::likelihood_table`].
+    #[must_use]
+    pub fn distance_term_table(&self, z: u32) -> Option<&OffsetTable> {
+        let kernel = self.kernel.as_ref()?;
+        let slot = self.distance_term_tables.get(z as usize)?;
+        Some(slot.get_or_init(|| {
+            OffsetTable::from_fn(self.grid, |dx, dy| {
+                self.sensor.likelihood(z, kernel.get(dx, dy)) * (dx.abs() + dy.abs()) as f64
             })
         }))
     }

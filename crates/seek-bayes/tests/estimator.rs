@@ -170,6 +170,33 @@ fn entropy_terms_are_l_ln_l_on_both_paths() {
 }
 
 #[test]
+fn distance_terms_are_l_times_manhattan_distance_on_both_paths() {
+    let grid = Grid::new(7, 5).unwrap();
+    let plume = PlumeParams::default()
+        .with_wind([0.2, 0.5])
+        .validate()
+        .unwrap();
+    let sensor: Arc<dyn Sensor> = Arc::new(TruncatedSensor::new(2.0, 4).unwrap());
+    let fast = ObservationModel::new(grid, Arc::new(plume), sensor.clone()).unwrap();
+    let slow = ObservationModel::new(grid, Arc::new(Opaque(plume)), sensor).unwrap();
+    assert!(fast.distance_term_table(0).is_some() && slow.distance_term_table(0).is_none());
+    for at in [Cell::new(2, 3), Cell::new(6, 0)] {
+        for z in 0..fast.outcome_count() {
+            let (l, a, b) = (
+                fast.likelihoods(z, at),
+                fast.distance_terms(z, at),
+                slow.distance_terms(z, at),
+            );
+            for c in grid.cells() {
+                let d = (c.x.abs_diff(at.x) + c.y.abs_diff(at.y)) as f64;
+                assert_eq!(a.get(c), l.get(c) * d, "{c} z={z}");
+                assert_eq!(a.get(c), b.get(c), "{c} z={z}");
+            }
+        }
+    }
+}
+
+#[test]
 fn absence_update_follows_search_theory() {
     let grid = Grid::new(3, 3).unwrap();
     let weights = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
