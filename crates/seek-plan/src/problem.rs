@@ -4,7 +4,7 @@
 use seek_core::{Cell, Grid, Motion};
 use seek_policy::{Error, Result};
 
-use crate::reward::RewardTables;
+use crate::reward::{RewardTables, Window};
 
 /// The MPC problem (11) of one planning window, ready for a [`Solver`](crate::Solver):
 ///
@@ -21,10 +21,7 @@ pub struct Problem {
     motion: Motion,
     start: Cell,
     horizon: usize,
-    x0: usize,
-    y0: usize,
-    width: usize,
-    height: usize,
+    window: Window,
     start_node: usize,
     max_successors: usize,
     successors: Vec<u32>,
@@ -45,10 +42,6 @@ impl Problem {
         let start = tables.start();
         let horizon = tables.horizon();
         let n = tables.len();
-        let first = tables.cell(0);
-        let last = tables.cell(n - 1);
-        let (x0, y0) = (first.x, first.y);
-        let (width, height) = (last.x - x0 + 1, last.y - y0 + 1);
         let bad = |v: &f64| !v.is_finite();
         for i in 0..n {
             let cell = tables.cell(i);
@@ -84,16 +77,13 @@ impl Problem {
                 "no move leaves {start}: a 1 x 1 grid needs staying allowed"
             )));
         }
-        let (step, terminal) = tables.into_parts();
+        let (window, step, terminal) = tables.into_parts();
         Ok(Self {
             grid,
             motion,
             start,
             horizon,
-            x0,
-            y0,
-            width,
-            height,
+            window,
             start_node,
             max_successors,
             successors,
@@ -143,15 +133,14 @@ impl Problem {
     #[must_use]
     #[inline]
     pub fn cell(&self, node: usize) -> Cell {
-        Cell::new(self.x0 + node % self.width, self.y0 + node / self.width)
+        self.window.cell(node)
     }
 
     /// The node of a cell, if it lies in the window.
     #[must_use]
     #[inline]
     pub fn node(&self, cell: Cell) -> Option<usize> {
-        let (x, y) = (cell.x.checked_sub(self.x0)?, cell.y.checked_sub(self.y0)?);
-        (x < self.width && y < self.height).then_some(y * self.width + x)
+        self.window.index(cell)
     }
 
     /// The nodes one step reaches from `node`, in the tie-breaking order of

@@ -80,10 +80,7 @@ pub struct RewardTables {
     grid: Grid,
     start: Cell,
     horizon: usize,
-    x0: usize,
-    y0: usize,
-    width: usize,
-    height: usize,
+    window: Window,
     base_visits: Vec<u32>,
     step: Vec<f64>,
     terminal: Vec<f64>,
@@ -113,10 +110,12 @@ impl RewardTables {
             grid,
             start,
             horizon,
-            x0,
-            y0,
-            width,
-            height,
+            window: Window {
+                x0,
+                y0,
+                width,
+                height,
+            },
             base_visits,
             step: vec![0.0; cells * horizon],
             terminal: vec![0.0; cells],
@@ -162,15 +161,14 @@ impl RewardTables {
     #[must_use]
     #[inline]
     pub fn cell(&self, i: usize) -> Cell {
-        Cell::new(self.x0 + i % self.width, self.y0 + i / self.width)
+        self.window.cell(i)
     }
 
     /// The window index of `cell`, if it lies in the window.
     #[must_use]
     #[inline]
     pub fn index(&self, cell: Cell) -> Option<usize> {
-        let (x, y) = (cell.x.checked_sub(self.x0)?, cell.y.checked_sub(self.y0)?);
-        (x < self.width && y < self.height).then_some(y * self.width + x)
+        self.window.index(cell)
     }
 
     /// Visits of window cell `i` over the trajectory so far.
@@ -216,8 +214,33 @@ impl RewardTables {
         self.terminal[i]
     }
 
-    pub(crate) fn into_parts(self) -> (Vec<f64>, Vec<f64>) {
-        (self.step, self.terminal)
+    /// The window, the step table and the terminal table.
+    pub(crate) fn into_parts(self) -> (Window, Vec<f64>, Vec<f64>) {
+        (self.window, self.step, self.terminal)
+    }
+}
+
+/// The rectangle of grid cells a window covers, cells numbered row by row from `(x0, y0)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Window {
+    x0: usize,
+    y0: usize,
+    width: usize,
+    height: usize,
+}
+
+impl Window {
+    /// The cell of index `i`.
+    #[inline]
+    pub(crate) fn cell(&self, i: usize) -> Cell {
+        Cell::new(self.x0 + i % self.width, self.y0 + i / self.width)
+    }
+
+    /// The index of `cell`, if it lies in the window.
+    #[inline]
+    pub(crate) fn index(&self, cell: Cell) -> Option<usize> {
+        let (x, y) = (cell.x.checked_sub(self.x0)?, cell.y.checked_sub(self.y0)?);
+        (x < self.width && y < self.height).then_some(y * self.width + x)
     }
 }
 
