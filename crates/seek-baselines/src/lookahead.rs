@@ -64,6 +64,7 @@
 use std::cell::OnceCell;
 
 use pulp::{Simd, WithSimd};
+use seek_bayes::kernels::{Engine, LANES};
 use seek_bayes::{GridRows, OUTCOME_TAIL, ObservationModel, Posterior, Result};
 use seek_core::Cell;
 
@@ -183,43 +184,6 @@ struct Sums {
     s1: f64,
     s2: f64,
     s3: f64,
-}
-
-/// Lanes of every vector the kernels use: AVX2's `f64x4`, or pulp's portable 4-lane
-/// emulation, so that the summation order (cell to lane) is the same on every machine.
-const LANES: usize = 4;
-
-/// An instruction set with 4-lane `f64` vectors: AVX2 + FMA where the CPU has it, pulp's
-/// portable 4-lane emulation otherwise. Both round every fused multiply-add once, exactly,
-/// and use the same lane layout, so every result is bit-identical on every machine.
-#[derive(Debug, Clone, Copy)]
-enum Engine {
-    /// AVX2 + FMA.
-    #[cfg(target_arch = "x86_64")]
-    V3(pulp::x86::V3),
-    /// Portable code.
-    Portable,
-}
-
-impl Engine {
-    /// The best engine of this CPU.
-    fn new() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(v3) = pulp::x86::V3::try_new() {
-            return Self::V3(v3);
-        }
-        Self::Portable
-    }
-
-    /// Runs `op` compiled for the engine's instruction set.
-    #[inline(always)]
-    fn run<Op: WithSimd>(self, op: Op) -> Op::Output {
-        match self {
-            #[cfg(target_arch = "x86_64")]
-            Self::V3(v3) => Simd::vectorize(v3, op),
-            Self::Portable => Simd::vectorize(pulp::Scalar256b, op),
-        }
-    }
 }
 
 /// Accumulators of the four sums of one candidate: `VECS` vectors per sum over blocks of

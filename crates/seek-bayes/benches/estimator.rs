@@ -6,6 +6,8 @@ use std::hint::black_box;
 use std::sync::Arc;
 
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
+use pulp::{Simd, WithSimd};
+use seek_bayes::kernels::Engine;
 use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Grid};
 use seek_field::{PlumeParams, PoissonSensor};
@@ -42,8 +44,33 @@ fn measurements(model: &ObservationModel, n: usize, count: usize) -> Vec<(Cell, 
         .collect()
 }
 
+/// `x *= s` over a slice, compiled for the instruction set of the estimator's [`Engine`],
+/// which runs the update's passes: the plain pass in the update's own instruction set.
+struct Scale<'a> {
+    v: &'a mut [f64],
+    s: f64,
+}
+
+impl WithSimd for Scale<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        let s = simd.splat_f64s(self.s);
+        let (head, tail) = S::as_mut_simd_f64s(self.v);
+        for x in head {
+            *x = simd.mul_f64s(*x, s);
+        }
+        for x in tail {
+            *x *= self.s;
+        }
+    }
+}
+
 /// The update of eq. (9) over a realistic sequence of 100 measurements, beside 100 plain
-/// passes over the same array: `plain_pass` reads and writes every cell once (scaling),
+/// passes over the same array: `plain_pass` reads and writes every cell once (scaling,
+/// vectorised by the compiler for the baseline instruction set), `plain_pass_engine` the
+/// same in the instruction set the update runs in (AVX2 where the CPU has it),
 /// `product_pass` multiplies every cell by its likelihood (the unnormalised Bayes product);
 /// the ratios are the cost of one update in plain passes.
 fn update(c: &mut Criterion) {
@@ -74,6 +101,22 @@ fn update(c: &mut Criterion) {
                         for x in v.iter_mut() {
                             *x *= s;
                         }
+                        black_box(&v);
+                    }
+                },
+                BatchSize::LargeInput,
+            );
+        });
+        group.bench_with_input(BenchmarkId::new("plain_pass_engine", n), &n, |b, _| {
+            let engine = Engine::new();
+            b.iter_batched_ref(
+                || pi.to_vec(),
+                |v| {
+                    for _ in 0..seq.len() {
+                        engine.run(Scale {
+                            v,
+                            s: black_box(1.000_000_1),
+                        });
                         black_box(&v);
                     }
                 },

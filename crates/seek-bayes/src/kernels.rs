@@ -1,4 +1,138 @@
-//! Small numeric loops written so the compiler vectorises them.
+//! Small numeric loops written so the compiler vectorises them, and the [`Engine`] that runs
+//! the hottest of them with 4-lane vectors, bit-identically on every machine.
+
+use pulp::{Simd, WithSimd};
+
+use crate::table::GridRows;
+
+/// Lanes of every vector an [`Engine`] runs: AVX2's `f64x4`, or pulp's portable 4-lane
+/// emulation, so that the summation order (cell to lane) is the same on every machine.
+pub const LANES: usize = 4;
+
+/// An instruction set with 4-lane `f64` vectors: AVX2 + FMA where the CPU has it (chosen at
+/// run time), pulp's portable 4-lane emulation otherwise. Every operation rounds exactly
+/// once in both and the lane layout is the same, so a kernel gives bit-identical results on
+/// every machine.
+#[derive(Debug, Clone, Copy)]
+pub enum Engine {
+    /// AVX2 + FMA.
+    #[cfg(target_arch = "x86_64")]
+    V3(pulp::x86::V3),
+    /// Portable code.
+    Portable,
+}
+
+impl Default for Engine {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Engine {
+    /// The best engine of this CPU.
+    #[must_use]
+    pub fn new() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v3) = pulp::x86::V3::try_new() {
+            return Self::V3(v3);
+        }
+        Self::Portable
+    }
+
+    /// The portable engine, for comparisons with [`Engine::new`].
+    #[must_use]
+    pub fn portable() -> Self {
+        Self::Portable
+    }
+
+    /// Runs `op` compiled for the engine's instruction set.
+    #[inline(always)]
+    pub fn run<Op: WithSimd>(self, op: Op) -> Op::Output {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Self::V3(v3) => Simd::vectorize(v3, op),
+            Self::Portable => Simd::vectorize(pulp::Scalar256b, op),
+        }
+    }
+}
+
+/// `pi <- pi l` row by row over a `width`-wide posterior in place, returning the sum of the
+/// products: the products, and their sum in the same order, of [`mul_into_sum`] applied to
+/// each row and the row sums added in order (so bit-identical to it), as a
+/// [`pulp::WithSimd`] operation.
+pub(crate) struct MulAssignRows<'k> {
+    pub probs: &'k mut [f64],
+    pub width: usize,
+    pub likelihood: &'k GridRows<'k>,
+}
+
+impl WithSimd for MulAssignRows<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> f64 {
+        debug_assert_eq!(S::F64_LANES, LANES);
+        let n = self.width;
+        let main = n - n % 8;
+        let zero = simd.splat_f64s(0.0);
+        let mut evidence = 0.0;
+        for (y, row) in self.probs.chunks_exact_mut(n).enumerate() {
+            let l = &self.likelihood.row(y)[..n];
+            // Lanes 0-3 and 4-7 of `mul_into_sum`'s eight accumulators.
+            let (mut a, mut b) = (zero, zero);
+            {
+                let (rv, _) = S::as_mut_simd_f64s(&mut row[..main]);
+                let (lv, _) = S::as_simd_f64s(&l[..main]);
+                for (r, l) in rv.chunks_exact_mut(2).zip(lv.chunks_exact(2)) {
+                    let (p, q) = (simd.mul_f64s(r[0], l[0]), simd.mul_f64s(r[1], l[1]));
+                    r[0] = p;
+                    r[1] = q;
+                    a = simd.add_f64s(a, p);
+                    b = simd.add_f64s(b, q);
+                }
+            }
+            let mut tail = 0.0;
+            for (x, y) in row[main..].iter_mut().zip(&l[main..]) {
+                *x *= y;
+                tail += *x;
+            }
+            let mut lanes = [0.0_f64; 8];
+            {
+                let (v, _) = S::as_mut_simd_f64s(&mut lanes);
+                v[0] = a;
+                v[1] = b;
+            }
+            let pairs = [0, 2, 4, 6].map(|i| lanes[i] + lanes[i + 1]);
+            evidence += ((pairs[0] + pairs[1]) + (pairs[2] + pairs[3])) + tail;
+        }
+        evidence
+    }
+}
+
+/// [`scale_in_place`] as a [`pulp::WithSimd`] operation (bit-identical to it).
+pub(crate) struct ScaleInPlace<'k> {
+    pub v: &'k mut [f64],
+    pub s: f64,
+}
+
+impl WithSimd for ScaleInPlace<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        let (s, floor, zero) = (
+            simd.splat_f64s(self.s),
+            simd.splat_f64s(f64::MIN_POSITIVE),
+            simd.splat_f64s(0.0),
+        );
+        let (head, tail) = S::as_mut_simd_f64s(self.v);
+        for x in head {
+            let p = simd.mul_f64s(*x, s);
+            *x = simd.select_f64s(simd.less_than_f64s(p, floor), zero, p);
+        }
+        scale_in_place(tail, self.s);
+    }
+}
 
 /// `sum a_i b_i` with eight independent accumulators (vectorisable, and deterministic:
 /// the summation order depends only on the length).

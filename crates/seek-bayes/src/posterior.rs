@@ -4,7 +4,9 @@ use faer::MatRef;
 use rand::{Rng, RngExt};
 use seek_core::{Cell, Grid};
 
-use crate::kernels::{dot, mul_into_sum, scale_in_place, scale_into};
+use crate::kernels::{
+    Engine, MulAssignRows, ScaleInPlace, dot, mul_into_sum, scale_in_place, scale_into,
+};
 use crate::model::ObservationModel;
 use crate::table::GridRows;
 use crate::{Error, Result};
@@ -197,9 +199,44 @@ impl Posterior {
         self.grid.check(at)?;
         model.check_outcome(z)?;
         let likelihood = model.likelihoods(z, at);
-        // One pass writes the unnormalised product to the scratch space and sums it; a
-        // second scales it back into the posterior. The prior is untouched until the
-        // evidence is known to be safe, so the log-space path can start from it.
+        // The evidence `sum pi l` is at least `min l` (the posterior sums to one), so a
+        // tabulated likelihood whose smallest entry is well above the linear threshold can
+        // never send the update to the log-space path, and the prior need not be kept.
+        if let GridRows::Window { table, .. } = &likelihood
+            && table.min() >= 2.0 * MIN_LINEAR_EVIDENCE
+        {
+            return Ok(self.update_in_place(Engine::new(), &likelihood));
+        }
+        if let Some(log_evidence) = self.update_via_scratch(&likelihood) {
+            return Ok(log_evidence);
+        }
+        self.update_in_log_space(&model.log_likelihoods(z, at), z, at)
+    }
+
+    /// Eq. (9) in two in-place passes: the product `pi l` formed over the prior and summed,
+    /// then scaled by one over the sum. For a likelihood that cannot make the evidence
+    /// underflow. Same products, summation order and scaling as
+    /// [`Posterior::update_via_scratch`], so the same result to the bit; only the memory
+    /// traffic differs (two arrays, not three). Bit-identical on every [`Engine`].
+    fn update_in_place(&mut self, engine: Engine, likelihood: &GridRows<'_>) -> f64 {
+        let evidence = engine.run(MulAssignRows {
+            probs: &mut self.probs,
+            width: self.grid.width(),
+            likelihood,
+        });
+        debug_assert!(evidence.is_finite() && evidence > MIN_LINEAR_EVIDENCE);
+        engine.run(ScaleInPlace {
+            v: &mut self.probs,
+            s: 1.0 / evidence,
+        });
+        evidence.ln()
+    }
+
+    /// Eq. (9) through the scratch space: one pass writes the unnormalised product there and
+    /// sums it, a second scales it back into the posterior. The prior is untouched until the
+    /// evidence is known to be safe; `None` (posterior unchanged) when it is not, so the
+    /// log-space path can start from the prior.
+    fn update_via_scratch(&mut self, likelihood: &GridRows<'_>) -> Option<f64> {
         let (w, h) = (self.grid.width(), self.grid.height());
         let mut scratch = std::mem::take(&mut self.scratch);
         scratch.resize(self.grid.len(), 0.0);
@@ -212,13 +249,12 @@ impl Posterior {
         {
             evidence += mul_into_sum(prior, likelihood.row(y), out);
         }
-        if evidence.is_finite() && evidence > MIN_LINEAR_EVIDENCE {
+        let safe = evidence.is_finite() && evidence > MIN_LINEAR_EVIDENCE;
+        if safe {
             scale_into(&scratch, 1.0 / evidence, &mut self.probs);
-            self.scratch = scratch;
-            return Ok(evidence.ln());
         }
         self.scratch = scratch;
-        self.update_in_log_space(&model.log_likelihoods(z, at), z, at)
+        safe.then(|| evidence.ln())
     }
 
     /// Eq. (9) with log-likelihoods: `pi ~ exp(ln pi + ln p - max)`.
@@ -425,5 +461,61 @@ impl Posterior {
             }
         }
         total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use seek_field::{PlumeParams, PoissonSensor};
+
+    use super::*;
+
+    /// The in-place path, on the machine's engine and on the portable one, and the scratch
+    /// path give the same posterior and evidence, to the bit, over a sequence of
+    /// measurements with rare counts, on a grid whose rows end in partial vectors.
+    #[test]
+    fn in_place_update_matches_the_scratch_path_bit_for_bit() {
+        let grid = Grid::new(23, 17).unwrap();
+        let model = ObservationModel::new(
+            grid,
+            Arc::new(PlumeParams::default().validate().unwrap()),
+            Arc::new(PoissonSensor::new(5.0).unwrap()),
+        )
+        .unwrap();
+        let mut fast = Posterior::uniform(grid);
+        let mut portable = fast.clone();
+        let mut slow = fast.clone();
+        for (k, z) in [0, 3, 1, 0, 7, 2, 0, 0, 12, 1].into_iter().enumerate() {
+            let at = Cell::new((5 * k) % 23, (3 * k + 1) % 17);
+            let likelihood = model.likelihoods(z, at);
+            let GridRows::Window { table, .. } = &likelihood else {
+                panic!("a plume's likelihoods are tabulated");
+            };
+            assert!(table.min() >= 2.0 * MIN_LINEAR_EVIDENCE, "z = {z}");
+            let a = fast.update_in_place(Engine::new(), &likelihood);
+            let b = portable.update_in_place(Engine::portable(), &likelihood);
+            let c = slow.update_via_scratch(&likelihood).unwrap();
+            assert_eq!(a.to_bits(), c.to_bits(), "evidence of measurement {k}");
+            assert_eq!(b.to_bits(), c.to_bits(), "evidence of measurement {k}");
+            for other in [&fast, &portable] {
+                assert!(
+                    other
+                        .probs
+                        .iter()
+                        .zip(&slow.probs)
+                        .all(|(x, y)| x.to_bits() == y.to_bits())
+                );
+            }
+        }
+        // `update` takes the in-place path here, and gives the same result.
+        let mut via_update = Posterior::uniform(grid);
+        for (k, z) in [0, 3, 1, 0, 7, 2, 0, 0, 12, 1].into_iter().enumerate() {
+            via_update
+                .update(&model, Cell::new((5 * k) % 23, (3 * k + 1) % 17), z)
+                .unwrap();
+        }
+        assert_eq!(via_update, slow);
     }
 }

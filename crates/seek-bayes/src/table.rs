@@ -15,6 +15,9 @@ pub struct OffsetTable {
     /// `2W - 1`: the length of one column.
     stride: usize,
     values: Vec<f64>,
+    /// The smallest entry (NaN entries ignored), kept so the update can tell in constant
+    /// time whether a likelihood table can make the evidence underflow.
+    min: f64,
 }
 
 impl OffsetTable {
@@ -27,10 +30,12 @@ impl OffsetTable {
                 values.push(f(dx, dy));
             }
         }
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
         Self {
             grid,
             stride: (2 * w - 1) as usize,
             values,
+            min,
         }
     }
 
@@ -72,6 +77,14 @@ impl OffsetTable {
             .iter()
             .copied()
             .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The smallest entry (`+inf` for an all-NaN table, which validation rules out); kept at
+    /// construction, so free to ask.
+    #[must_use]
+    #[inline]
+    pub fn min(&self) -> f64 {
+        self.min
     }
 
     /// The first entry that `ok` rejects, with its offset.
@@ -144,6 +157,7 @@ mod tests {
         }
         assert_eq!(t.get(-3, 2), -28.0);
         assert_eq!(t.max(), 32.0);
+        assert_eq!(t.min(), -32.0);
         let rows = GridRows::Window { table: &t, at };
         assert_eq!(rows.get(Cell::new(3, 0)), 18.0);
     }
