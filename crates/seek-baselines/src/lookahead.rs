@@ -186,6 +186,10 @@ struct Sums {
     s3: f64,
 }
 
+/// Rows per band of a pass (see [`Pass`]'s loop): 4 measured fastest on isotropic-53, against
+/// 2, 8, 16 and whole grids.
+const BAND: usize = 4;
+
 /// Accumulators of the four sums of one candidate: `VECS` vectors per sum over blocks of
 /// `4 VECS` cells (cell `j` of a block to lane `j`), and for the last `n % 4` cells of a row
 /// (position `j`) the scalars `tail[sum][j]`.
@@ -343,45 +347,54 @@ impl<const NC: usize, const VECS: usize, const L: bool, const S2: bool, const FU
             s3: [zero; VECS],
             tail: [[0.0; LANES]; 4],
         }; NC];
-        // Rows holding a candidate's own cell use a copy with that cell zeroed.
+        // The row holding a candidate's own cell uses a copy with that cell zeroed.
         let mut own_w = vec![0.0; NC * width];
         let mut own_wlnw = vec![0.0; if FULL { NC * width } else { 0 }];
-        for y in 0..grid.height() {
-            let w = self.posterior.row(y);
-            let r = y * width..(y + 1) * width;
-            let wlnw = if FULL { &self.wlnw[r.clone()] } else { w };
-            for (i, c) in self.cands.iter().enumerate() {
-                if c.y == y {
-                    let o = &mut own_w[i * width..(i + 1) * width];
-                    o.copy_from_slice(w);
-                    o[c.x] = 0.0;
-                    if FULL {
-                        let o = &mut own_wlnw[i * width..(i + 1) * width];
-                        o.copy_from_slice(wlnw);
-                        o[c.x] = 0.0;
-                    }
-                }
+        for (i, c) in self.cands.iter().enumerate() {
+            let o = &mut own_w[i * width..(i + 1) * width];
+            o.copy_from_slice(self.posterior.row(c.y));
+            o[c.x] = 0.0;
+            if FULL {
+                let o = &mut own_wlnw[i * width..(i + 1) * width];
+                o.copy_from_slice(&self.wlnw[c.y * width..(c.y + 1) * width]);
+                o[c.x] = 0.0;
             }
-            // Candidate by candidate along the row: the row and the overlapping table
-            // windows of neighbouring candidates stay in the L1 cache between them.
+        }
+        // Band by band of rows, candidate by candidate: the band and the overlapping table
+        // windows of neighbouring candidates stay in the L1 cache between candidates, and a
+        // candidate's accumulators stay in registers through the band (copied in and out
+        // once per band, not once per row). Each accumulator receives the same
+        // multiply-adds in the same order as row by row.
+        let height = grid.height();
+        for band in (0..height).step_by(BAND) {
             for i in 0..NC {
-                let own = self.cands[i].y == y;
-                let row = Row {
-                    w: if own {
-                        &own_w[i * width..(i + 1) * width]
+                let mut a = acc[i];
+                for y in band..(band + BAND).min(height) {
+                    let w = self.posterior.row(y);
+                    let wlnw = if FULL {
+                        &self.wlnw[y * width..(y + 1) * width]
                     } else {
                         w
-                    },
-                    wlnw: if FULL && own {
-                        &own_wlnw[i * width..(i + 1) * width]
-                    } else {
-                        wlnw
-                    },
-                    l: if L { self.l[i].row(y) } else { w },
-                    t: if S2 { self.t[i].row(y) } else { w },
-                    ld: if FULL { self.ld[i].row(y) } else { w },
-                };
-                accumulate::<S, VECS, L, S2, FULL>(simd, &mut acc[i], &row);
+                    };
+                    let own = self.cands[i].y == y;
+                    let row = Row {
+                        w: if own {
+                            &own_w[i * width..(i + 1) * width]
+                        } else {
+                            w
+                        },
+                        wlnw: if FULL && own {
+                            &own_wlnw[i * width..(i + 1) * width]
+                        } else {
+                            wlnw
+                        },
+                        l: if L { self.l[i].row(y) } else { w },
+                        t: if S2 { self.t[i].row(y) } else { w },
+                        ld: if FULL { self.ld[i].row(y) } else { w },
+                    };
+                    accumulate::<S, VECS, L, S2, FULL>(simd, &mut a, &row);
+                }
+                acc[i] = a;
             }
         }
         std::array::from_fn(|i| Sums {
