@@ -172,23 +172,12 @@ fn failures(make: impl Fn(Cell) -> Box<dyn Policy>) -> Vec<(u64, usize)> {
         .collect()
 }
 
-/// The paper's parameters with the horizon clamped to 10 steps, which keeps this test quick
-/// in a debug build: eq. (10) asks for up to 15 on these small grids, where a spread
-/// posterior (H ~ 3 bits, several cells of similar probability) costs the exact search up
-/// to ~2.5 x 10^5 nodes (`docs/performance.md`); the theorem holds for any horizon rule.
-fn params() -> BlmpcParams {
-    BlmpcParams {
-        max_horizon: 10,
-        ..BlmpcParams::default()
-    }
-}
-
-/// Theorem 2: with the paper's parameters (horizon clamped to 10) and sufficient budget,
-/// the robot reaches theta* in every one of 200 seeded replicates, within 300 steps,
-/// measurements drawn from the true source by the simulator (`seek-sim`).
+/// Theorem 2: with the paper's parameters (`BlmpcParams::default()`, `max_horizon = 40`) and
+/// sufficient budget, the robot reaches theta* in every one of 200 seeded replicates, within
+/// 300 steps, measurements drawn from the true source by the simulator (`seek-sim`).
 #[test]
 fn theorem2_blmpc_reaches_the_source_in_every_replicate() {
-    let failed = failures(|_| Box::new(params().validate().unwrap()));
+    let failed = failures(|_| Box::new(BlmpcParams::default().validate().unwrap()));
     assert!(
         failed.is_empty(),
         "not found within {STEP_CAP} steps: {failed:?}"
@@ -219,12 +208,21 @@ impl Policy for Misled {
     }
 }
 
-/// The check bites: the same experiment with the belief zeroed at theta* fails it.
+/// The check bites: the same experiment with the belief zeroed at theta* fails it. The
+/// horizon is clamped to 10 here only for speed: a misled robot searches to the step cap
+/// with a spread belief, where eq. (10) asks for long horizons (2.5 minutes for the 200
+/// replicates at 40 in a debug build, 1 s at 10); the theorem's check holds for any horizon
+/// rule.
 #[test]
 fn theorem2_check_fails_when_the_prior_excludes_the_source() {
     let failed = failures(|hidden| {
         Box::new(Misled {
-            inner: params().validate().unwrap(),
+            inner: BlmpcParams {
+                max_horizon: 10,
+                ..BlmpcParams::default()
+            }
+            .validate()
+            .unwrap(),
             hidden,
         })
     });
