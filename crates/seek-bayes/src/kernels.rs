@@ -66,6 +66,31 @@ pub(crate) struct MulAssignRows<'k> {
     pub likelihood: &'k GridRows<'k>,
 }
 
+/// The sum of one row's products from its accumulators: lanes 0-3 in `a`, 4-7 in `b`, then
+/// the tail, in the order of [`mul_into_sum`].
+#[inline(always)]
+fn row_sum<S: Simd>(a: S::f64s, b: S::f64s, tail: f64) -> f64 {
+    let mut lanes = [0.0_f64; 8];
+    {
+        let (v, _) = S::as_mut_simd_f64s(&mut lanes);
+        v[0] = a;
+        v[1] = b;
+    }
+    let pairs = [0, 2, 4, 6].map(|i| lanes[i] + lanes[i + 1]);
+    ((pairs[0] + pairs[1]) + (pairs[2] + pairs[3])) + tail
+}
+
+/// `row <- row l` over the last `n % 8` cells of a row, returning their sum in order.
+#[inline(always)]
+fn mul_assign_tail(row: &mut [f64], l: &[f64]) -> f64 {
+    let mut tail = 0.0;
+    for (x, y) in row.iter_mut().zip(l) {
+        *x *= y;
+        tail += *x;
+    }
+    tail
+}
+
 impl WithSimd for MulAssignRows<'_> {
     type Output = f64;
 
@@ -76,34 +101,63 @@ impl WithSimd for MulAssignRows<'_> {
         let main = n - n % 8;
         let zero = simd.splat_f64s(0.0);
         let mut evidence = 0.0;
-        for (y, row) in self.probs.chunks_exact_mut(n).enumerate() {
+        // Two rows at once: their accumulators are independent, so the additions of one do
+        // not wait on the other's (a row of the paper's grid is only 12 blocks of eight).
+        let mut pairs = self.probs.chunks_exact_mut(2 * n);
+        let mut y = 0;
+        for pair in &mut pairs {
+            let (r0, r1) = pair.split_at_mut(n);
+            let (l0, l1) = (
+                &self.likelihood.row(y)[..n],
+                &self.likelihood.row(y + 1)[..n],
+            );
+            let (mut a0, mut b0, mut a1, mut b1) = (zero, zero, zero, zero);
+            {
+                let (v0, _) = S::as_mut_simd_f64s(&mut r0[..main]);
+                let (w0, _) = S::as_simd_f64s(&l0[..main]);
+                let (v1, _) = S::as_mut_simd_f64s(&mut r1[..main]);
+                let (w1, _) = S::as_simd_f64s(&l1[..main]);
+                for (((x0, y0), x1), y1) in v0
+                    .chunks_exact_mut(2)
+                    .zip(w0.chunks_exact(2))
+                    .zip(v1.chunks_exact_mut(2))
+                    .zip(w1.chunks_exact(2))
+                {
+                    let (p0, q0) = (simd.mul_f64s(x0[0], y0[0]), simd.mul_f64s(x0[1], y0[1]));
+                    let (p1, q1) = (simd.mul_f64s(x1[0], y1[0]), simd.mul_f64s(x1[1], y1[1]));
+                    x0[0] = p0;
+                    x0[1] = q0;
+                    x1[0] = p1;
+                    x1[1] = q1;
+                    a0 = simd.add_f64s(a0, p0);
+                    b0 = simd.add_f64s(b0, q0);
+                    a1 = simd.add_f64s(a1, p1);
+                    b1 = simd.add_f64s(b1, q1);
+                }
+            }
+            let t0 = mul_assign_tail(&mut r0[main..], &l0[main..]);
+            let t1 = mul_assign_tail(&mut r1[main..], &l1[main..]);
+            evidence += row_sum::<S>(a0, b0, t0);
+            evidence += row_sum::<S>(a1, b1, t1);
+            y += 2;
+        }
+        for row in pairs.into_remainder().chunks_exact_mut(n) {
             let l = &self.likelihood.row(y)[..n];
-            // Lanes 0-3 and 4-7 of `mul_into_sum`'s eight accumulators.
             let (mut a, mut b) = (zero, zero);
             {
-                let (rv, _) = S::as_mut_simd_f64s(&mut row[..main]);
-                let (lv, _) = S::as_simd_f64s(&l[..main]);
-                for (r, l) in rv.chunks_exact_mut(2).zip(lv.chunks_exact(2)) {
-                    let (p, q) = (simd.mul_f64s(r[0], l[0]), simd.mul_f64s(r[1], l[1]));
-                    r[0] = p;
-                    r[1] = q;
+                let (v, _) = S::as_mut_simd_f64s(&mut row[..main]);
+                let (w, _) = S::as_simd_f64s(&l[..main]);
+                for (x, y) in v.chunks_exact_mut(2).zip(w.chunks_exact(2)) {
+                    let (p, q) = (simd.mul_f64s(x[0], y[0]), simd.mul_f64s(x[1], y[1]));
+                    x[0] = p;
+                    x[1] = q;
                     a = simd.add_f64s(a, p);
                     b = simd.add_f64s(b, q);
                 }
             }
-            let mut tail = 0.0;
-            for (x, y) in row[main..].iter_mut().zip(&l[main..]) {
-                *x *= y;
-                tail += *x;
-            }
-            let mut lanes = [0.0_f64; 8];
-            {
-                let (v, _) = S::as_mut_simd_f64s(&mut lanes);
-                v[0] = a;
-                v[1] = b;
-            }
-            let pairs = [0, 2, 4, 6].map(|i| lanes[i] + lanes[i + 1]);
-            evidence += ((pairs[0] + pairs[1]) + (pairs[2] + pairs[3])) + tail;
+            let t = mul_assign_tail(&mut row[main..], &l[main..]);
+            evidence += row_sum::<S>(a, b, t);
+            y += 1;
         }
         evidence
     }
