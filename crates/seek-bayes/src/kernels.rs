@@ -179,12 +179,14 @@ impl WithSimd for ScaleInPlace<'_> {
             simd.splat_f64s(f64::MIN_POSITIVE),
             simd.splat_f64s(0.0),
         );
+        // Last cell first: right after a forward pass over the same array, its end is still
+        // in the L1 cache (every cell is scaled alone, so the order changes no result).
         let (head, tail) = S::as_mut_simd_f64s(self.v);
-        for x in head {
+        scale_in_place(tail, self.s);
+        for x in head.iter_mut().rev() {
             let p = simd.mul_f64s(*x, s);
             *x = simd.select_f64s(simd.less_than_f64s(p, floor), zero, p);
         }
-        scale_in_place(tail, self.s);
     }
 }
 
