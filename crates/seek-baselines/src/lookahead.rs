@@ -638,6 +638,21 @@ impl<'a> Lookahead<'a> {
         (r, c)
     }
 
+    /// `sum pi` over every cell but `cell`, in grid order.
+    fn mass_except(&self, cell: Cell) -> f64 {
+        let grid = self.posterior.grid();
+        (0..grid.height())
+            .map(|y| {
+                let row = self.posterior.row(y);
+                if y == cell.y {
+                    row[..cell.x].iter().sum::<f64>() + row[cell.x + 1..].iter().sum::<f64>()
+                } else {
+                    row.iter().sum::<f64>()
+                }
+            })
+            .sum()
+    }
+
     /// `sum pi`, built on first use.
     fn mass(&self) -> f64 {
         *self.mass.get_or_init(|| {
@@ -674,9 +689,15 @@ impl<'a> Lookahead<'a> {
             let mut state: [Run; NC] = std::array::from_fn(|i| {
                 let p_cell = self.posterior.prob(cands[i]);
                 let p_end = self.detection * p_cell;
-                // The posterior sums to one to 1e-12 (seek-bayes' guarantee): no pass to
-                // re-sum it.
-                let mass = (1.0 - p_end).max(0.0);
+                // The posterior sums to one to 1e-12 (seek-bayes' guarantee), so the mass
+                // left after not finding the source is `1 - p_end`, with no pass to re-sum
+                // it; but where the candidate holds most of the belief, that difference
+                // would keep few correct digits of the rest, so the rest is summed.
+                let mass = if p_cell > 0.5 {
+                    self.mass_except(cands[i]) + p_cell * (1.0 - self.detection)
+                } else {
+                    (1.0 - p_end).max(0.0)
+                };
                 Run {
                     p_end,
                     keep: p_cell * (1.0 - self.detection),

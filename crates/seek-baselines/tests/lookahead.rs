@@ -8,21 +8,37 @@ mod common;
 use std::sync::Arc;
 
 use common::{
-    SENSORS, SensorKind, brute_force, exponential, isotropic, measured_posterior, model,
-    windy_plume,
+    SENSORS, SensorKind, brute_force, brute_force_terms, exponential, isotropic,
+    measured_posterior, model, windy_plume,
 };
 use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
 use seek_baselines::{Entrotaxis, Infotaxis, Lookahead, SpaceAwareInfotaxis};
 use seek_bayes::{OUTCOME_TAIL, ObservationModel, Posterior};
 use seek_field::PlumeParams;
 
 const TOL: f64 = 1e-10;
 
+/// The error in `w log2(D + 2^(H_bits - 1) - 1/2)` (space-aware infotaxis' term of one
+/// outcome of weight `w`) that errors of `TOL / w` in the mean distance `D` and the entropy
+/// `H` (nats) make, to first order: `TOL (1 + 2^(H_bits - 1)) / (v ln 2)` with `v` the
+/// argument, and `TOL` where the value is the raw argument (`v <= 0`).
+fn space_aware_tolerance(d: f64, h_nats: f64) -> f64 {
+    let h_bits = h_nats / std::f64::consts::LN_2;
+    let v = d + (h_bits - 1.0).exp2() - 0.5;
+    if v > 0.0 {
+        TOL * (1.0 + (h_bits - 1.0).exp2()) / (v * std::f64::consts::LN_2)
+    } else {
+        TOL
+    }
+}
+
 fn check_every_cell(model: &ObservationModel, pi: &Posterior, detection: f64, what: &str) {
     let look = Lookahead::new(model, pi, detection).unwrap();
     let h = pi.entropy();
     for cell in model.grid().cells() {
-        let (info, entro, sai) = brute_force(model, pi, cell, detection);
+        let terms = brute_force_terms(model, pi, cell, detection);
+        let (info, entro, _) = brute_force(model, pi, cell, detection);
         // Infotaxis scores the expected entropy less the current one.
         let got_info = Infotaxis::score(&look, cell).unwrap() + h;
         let got_entro = Entrotaxis::score(&look, cell).unwrap();
@@ -35,9 +51,41 @@ fn check_every_cell(model: &ObservationModel, pi: &Posterior, detection: f64, wh
             (got_entro - entro).abs() < TOL,
             "{what}: entrotaxis at {cell}: {got_entro} vs brute force {entro}"
         );
+        // Space-aware infotaxis: outcome by outcome, the weight agrees to 1e-12, and the
+        // entropy and mean distance times the weight to `TOL` (an outcome of tiny weight
+        // has a belief known less precisely, and counts as little); the objective then
+        // agrees to within what those errors allow (`space_aware_tolerance`), since
+        // `log2(D + 2^(H - 1) - 1/2)` is ill-conditioned where its argument is small (a
+        // belief collapsed onto the cells next to the candidate). The outcomes the
+        // lookahead omits (predictive mass below `OUTCOME_TAIL`) must weigh almost nothing.
+        let f = look.forecast(cell).unwrap();
+        let mut allowed = TOL;
+        let (mut sai_kept, mut sai_rest) = (0.0, 0.0);
+        for t in &terms {
+            match f.outcomes.iter().find(|o| o.z == t.z && o.weight > 0.0) {
+                Some(o) => {
+                    let d = o.mean_distance.unwrap();
+                    assert!(
+                        (o.weight - t.weight).abs() < 1e-12
+                            && t.weight * (o.entropy - t.entropy).abs() < TOL
+                            && t.weight * (d - t.mean_distance).abs() < TOL,
+                        "{what}: outcome {} at {cell}: {o:?} vs brute force {t:?}",
+                        t.z
+                    );
+                    allowed += space_aware_tolerance(t.mean_distance, t.entropy);
+                    sai_kept += t.sai;
+                }
+                None => sai_rest += t.sai.abs(),
+            }
+        }
         assert!(
-            (got_sai - sai).abs() < TOL,
-            "{what}: space-aware at {cell}: {got_sai} vs brute force {sai}"
+            (got_sai - sai_kept).abs() < allowed,
+            "{what}: space-aware at {cell}: {got_sai} vs brute force {sai_kept} over the kept \
+             outcomes, allowed {allowed}"
+        );
+        assert!(
+            sai_rest < 1e-8,
+            "{what}: space-aware at {cell}: the omitted outcomes weigh {sai_rest}"
         );
         // The per-outcome forecast gives the same expected entropy.
         let f = look.forecast(cell).unwrap();
@@ -180,7 +228,13 @@ fn sensor_kind() -> impl Strategy<Value = SensorKind> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    // A fixed seed: the same cases every run; failures persist in
+    // `tests/lookahead.proptest-regressions` and replay first.
+    #![proptest_config(Config {
+        cases: 64,
+        rng_seed: RngSeed::Fixed(0x5eed_2021),
+        ..Config::default()
+    })]
 
     /// Random grids, sensors, beliefs (the seed is part of the input) and detection.
     #[test]
@@ -364,4 +418,43 @@ fn batches_give_the_same_bits_as_single_cells() {
             }
         }
     }
+}
+
+/// The case that showed why space-aware infotaxis is compared within its conditioning (found
+/// by a run with a random seed): a 5 x 1 grid, Poisson counts, detection 0.05, where at
+/// `(0, 0)` an updated belief collapses next to the candidate, so that `log2` of a small
+/// argument turns rounding-level differences in the entropy into more than `TOL` in the
+/// objective; the per-outcome entropies and distances agree to `TOL`, and the objective
+/// within what that allows.
+#[test]
+fn space_aware_is_compared_within_its_conditioning() {
+    let m = model(5, 1, windy_plume(), SensorKind::Poisson);
+    let pi = measured_posterior(&m, 14_475_254_351_685_572_776, 4);
+    let cell = seek_core::Cell::new(0, 0);
+    let look = Lookahead::new(&m, &pi, 0.05).unwrap();
+    let (_, _, full) = brute_force(&m, &pi, cell, 0.05);
+    let got = SpaceAwareInfotaxis::score(&look, cell).unwrap();
+    assert!(
+        (got - full).abs() > TOL,
+        "a plain comparison would have passed"
+    );
+    let worst = brute_force_terms(&m, &pi, cell, 0.05)
+        .iter()
+        .map(|t| space_aware_tolerance(t.mean_distance, t.entropy))
+        .fold(0.0, f64::max);
+    assert!(worst > 100.0 * TOL, "no ill-conditioned outcome: {worst}");
+    check_every_cell(&m, &pi, 0.05, "5x1 Poisson, detection 0.05");
+}
+
+/// A candidate holding almost all of the belief (`pi(x') = 1 - 2.1e-8`, detection 1; found
+/// by a run with a random seed): `1 - p_end` keeps only about eight correct digits of the
+/// mass left, which showed as a 2.7e-9 error in the entrotaxis objective before the
+/// lookahead summed that rest instead.
+#[test]
+fn a_candidate_holding_almost_all_the_belief_keeps_its_rest_exact() {
+    let m = model(8, 1, windy_plume(), SensorKind::Poisson);
+    let pi = measured_posterior(&m, 1_436_477_836_901_321_890, 6);
+    let cell = seek_core::Cell::new(0, 0);
+    assert!(pi.prob(cell) > 1.0 - 1e-7 && pi.prob(cell) < 1.0);
+    check_every_cell(&m, &pi, 1.0, "8x1 Poisson, a near-certain candidate");
 }

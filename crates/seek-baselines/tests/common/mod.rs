@@ -150,21 +150,37 @@ pub fn eight(stay: bool) -> Motion {
     Motion::new(Connectivity::Eight, stay)
 }
 
-/// Brute-force objectives at `cell`: `(infotaxis, entrotaxis, space-aware)` exactly as the
-/// policy docs define them, each updated belief built with `Posterior::observe_absence` and
-/// `Posterior::update` and its entropy and mean distance computed directly.
-pub fn brute_force(
+/// One outcome `z` of the brute-force objectives at a cell: its weight
+/// `(1 - p_end) p_hat(z)`, the updated belief's entropy (nats) and mean Manhattan distance
+/// to the cell, and its terms of the infotaxis, entrotaxis and space-aware objectives, which
+/// sum to [`brute_force`]'s.
+#[derive(Debug, Clone, Copy)]
+pub struct OutcomeTerms {
+    pub z: u32,
+    pub weight: f64,
+    pub entropy: f64,
+    pub mean_distance: f64,
+    pub info: f64,
+    pub entro: f64,
+    pub sai: f64,
+}
+
+/// Brute-force objectives at `cell`, outcome by outcome (those of predictive probability
+/// zero left out): each updated belief built with `Posterior::observe_absence` and
+/// `Posterior::update`, its entropy and mean distance computed directly. Empty when the
+/// source is certainly found on arrival.
+pub fn brute_force_terms(
     model: &ObservationModel,
     pi: &Posterior,
     cell: Cell,
     detection: f64,
-) -> (f64, f64, f64) {
+) -> Vec<OutcomeTerms> {
     let p_end = detection * pi.prob(cell);
     let mut q = pi.clone();
     if q.observe_absence(cell, detection).is_err() {
-        return (0.0, 0.0, 0.0); // the source is certainly found on arrival
+        return Vec::new();
     }
-    let (mut info, mut entro, mut sai) = (0.0, 0.0, 0.0);
+    let mut terms = Vec::new();
     for z in 0..model.outcome_count() {
         let p_hat = q.marginal_likelihood(model, cell, z).unwrap();
         if p_hat == 0.0 {
@@ -174,9 +190,30 @@ pub fn brute_force(
         post.update(model, cell, z).unwrap();
         let h = post.entropy();
         let d = post.mean_distance(cell, true);
-        info += (1.0 - p_end) * p_hat * h;
-        entro -= p_hat * p_hat.ln();
-        sai += (1.0 - p_end) * p_hat * space_aware_value(d, h / std::f64::consts::LN_2);
+        terms.push(OutcomeTerms {
+            z,
+            weight: (1.0 - p_end) * p_hat,
+            entropy: h,
+            mean_distance: d,
+            info: (1.0 - p_end) * p_hat * h,
+            entro: p_hat * p_hat.ln(),
+            sai: (1.0 - p_end) * p_hat * space_aware_value(d, h / std::f64::consts::LN_2),
+        });
     }
-    (info, -entro, sai)
+    terms
+}
+
+/// Brute-force objectives at `cell`: `(infotaxis, entrotaxis, space-aware)` exactly as the
+/// policy docs define them, over every outcome (see [`brute_force_terms`]).
+pub fn brute_force(
+    model: &ObservationModel,
+    pi: &Posterior,
+    cell: Cell,
+    detection: f64,
+) -> (f64, f64, f64) {
+    brute_force_terms(model, pi, cell, detection)
+        .iter()
+        .fold((0.0, 0.0, 0.0), |(i, e, s), t| {
+            (i + t.info, e + t.entro, s + t.sai)
+        })
 }
