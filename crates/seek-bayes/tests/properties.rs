@@ -137,11 +137,16 @@ proptest! {
         weights[0] += 0.1;
         let mut pi = Posterior::from_weights(grid, &weights).unwrap();
         let prior = pi.clone();
+        let k = seq.len();
         for (x, y, z) in seq {
             pi.update(&model, Cell::new(x % w, y % h), z).unwrap();
         }
+        // Rounding only: per update, one rounding of the product, one of the scale, one of
+        // its reciprocal, and at most one per cell in the evidence sum (a factor common to
+        // every cell), so a relative error below `k (3 + |X|) eps` after `k` updates.
+        let tol = k as f64 * (3.0 + grid.len() as f64) * f64::EPSILON;
         for (p, q) in pi.to_vec().iter().zip(prior.to_vec()) {
-            prop_assert!((p - q).abs() <= 1e-15 * q.max(1e-300) + 1e-17);
+            prop_assert!((p - q).abs() <= tol * q, "{p} vs {q} after {k} updates");
         }
     }
 }
