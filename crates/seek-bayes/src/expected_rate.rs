@@ -40,7 +40,7 @@ impl Posterior {
     /// # Errors
     /// A model of another grid.
     pub fn expected_rate_map_direct(&self, model: &ObservationModel) -> Result<GridMap> {
-        self.same_grid(model)?;
+        self.check_model(model)?;
         Ok(GridMap::from_fn(self.grid(), |at| {
             self.weighted_sum(&model.rates(at))
         }))
@@ -51,25 +51,11 @@ impl Posterior {
     /// # Errors
     /// [`Error::NotTranslationInvariant`] for a field that is not, or a model of another grid.
     pub fn expected_rate_map_fft(&self, model: &ObservationModel) -> Result<GridMap> {
-        self.same_grid(model)?;
+        self.check_model(model)?;
         let fft = model.fft().ok_or(Error::NotTranslationInvariant)?;
         Ok(GridMap::from_mat(
             self.grid(),
             fft.correlate(|y| self.row(y)),
         ))
-    }
-
-    fn same_grid(&self, model: &ObservationModel) -> Result<()> {
-        let (a, b) = (self.grid(), model.grid());
-        if a == b {
-            Ok(())
-        } else {
-            Err(Error::GridMismatch {
-                left: a.width(),
-                left_h: a.height(),
-                right: b.width(),
-                right_h: b.height(),
-            })
-        }
     }
 }

@@ -169,7 +169,8 @@ impl Posterior {
             .sum()
     }
 
-    fn check_model(&self, model: &ObservationModel) -> Result<()> {
+    /// An error unless `model` is of this posterior's grid.
+    pub(crate) fn check_model(&self, model: &ObservationModel) -> Result<()> {
         let (a, b) = (self.grid, model.grid());
         if a == b {
             Ok(())
