@@ -108,7 +108,7 @@ fn update(c: &mut Criterion) {
             );
         });
         group.bench_with_input(BenchmarkId::new("plain_pass_engine", n), &n, |b, _| {
-            let engine = Engine::new();
+            let engine = Engine::widest();
             b.iter_batched_ref(
                 || pi.to_vec(),
                 |v| {

@@ -1,20 +1,25 @@
 //! Small numeric loops written so the compiler vectorises them, and the [`Engine`] that runs
-//! the hottest of them with 4-lane vectors, bit-identically on every machine.
+//! the hottest of them with 4- or 8-lane vectors, bit-identically on every machine.
 
 use pulp::{Simd, WithSimd};
 
 use crate::table::GridRows;
 
-/// Lanes of every vector an [`Engine`] runs: AVX2's `f64x4`, or pulp's portable 4-lane
-/// emulation, so that the summation order (cell to lane) is the same on every machine.
+/// Lanes of every vector [`Engine::new`]'s engines run: AVX2's `f64x4`, or pulp's portable
+/// 4-lane emulation, so that the summation order (cell to lane) is the same on every machine.
 pub const LANES: usize = 4;
 
 /// An instruction set with 4-lane `f64` vectors: AVX2 + FMA where the CPU has it (chosen at
 /// run time), pulp's portable 4-lane emulation otherwise. Every operation rounds exactly
 /// once in both and the lane layout is the same, so a kernel gives bit-identical results on
-/// every machine.
+/// every machine. [`Engine::widest`] may also choose AVX-512's 8 lanes, for the kernels
+/// written for both widths (the estimator's update, whose 8 accumulators per row are two
+/// 4-lane vectors or one 8-lane vector, the same lanes).
 #[derive(Debug, Clone, Copy)]
 pub enum Engine {
+    /// AVX-512 (8 lanes); only from [`Engine::widest`].
+    #[cfg(target_arch = "x86_64")]
+    V4(pulp::x86::V4),
     /// AVX2 + FMA.
     #[cfg(target_arch = "x86_64")]
     V3(pulp::x86::V3),
@@ -39,6 +44,17 @@ impl Engine {
         Self::Portable
     }
 
+    /// The widest engine of this CPU: [`Engine::new`]'s, or AVX-512 where the CPU has it,
+    /// for kernels written for 8 lanes as well as 4.
+    #[must_use]
+    pub fn widest() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v4) = pulp::x86::V4::try_new() {
+            return Self::V4(v4);
+        }
+        Self::new()
+    }
+
     /// The portable engine, for comparisons with [`Engine::new`].
     #[must_use]
     pub fn portable() -> Self {
@@ -49,6 +65,8 @@ impl Engine {
     #[inline(always)]
     pub fn run<Op: WithSimd>(self, op: Op) -> Op::Output {
         match self {
+            #[cfg(target_arch = "x86_64")]
+            Self::V4(v4) => Simd::vectorize(v4, op),
             #[cfg(target_arch = "x86_64")]
             Self::V3(v3) => Simd::vectorize(v3, op),
             Self::Portable => Simd::vectorize(pulp::Scalar256b, op),
@@ -66,15 +84,18 @@ pub(crate) struct MulAssignRows<'k> {
     pub likelihood: &'k GridRows<'k>,
 }
 
-/// The sum of one row's products from its accumulators: lanes 0-3 in `a`, 4-7 in `b`, then
-/// the tail, in the order of [`mul_into_sum`].
+/// The sum of one row's products from its accumulators (lanes 0-3 in `a` and 4-7 in `b` of
+/// 4-lane vectors, or 0-7 in `a` of an 8-lane one), then the tail, in the order of
+/// [`mul_into_sum`].
 #[inline(always)]
 fn row_sum<S: Simd>(a: S::f64s, b: S::f64s, tail: f64) -> f64 {
-    let mut lanes = [0.0_f64; 8];
+    let mut lanes = [0.0_f64; 16];
     {
         let (v, _) = S::as_mut_simd_f64s(&mut lanes);
         v[0] = a;
-        v[1] = b;
+        if S::F64_LANES == 4 {
+            v[1] = b;
+        }
     }
     let pairs = [0, 2, 4, 6].map(|i| lanes[i] + lanes[i + 1]);
     ((pairs[0] + pairs[1]) + (pairs[2] + pairs[3])) + tail
@@ -96,7 +117,9 @@ impl WithSimd for MulAssignRows<'_> {
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) -> f64 {
-        debug_assert_eq!(S::F64_LANES, LANES);
+        // Vectors per block of eight cells: two of 4 lanes or one of 8.
+        let per = 8 / S::F64_LANES;
+        debug_assert!(per * S::F64_LANES == 8);
         let n = self.width;
         let main = n - n % 8;
         let zero = simd.splat_f64s(0.0);
@@ -118,21 +141,23 @@ impl WithSimd for MulAssignRows<'_> {
                 let (v1, _) = S::as_mut_simd_f64s(&mut r1[..main]);
                 let (w1, _) = S::as_simd_f64s(&l1[..main]);
                 for (((x0, y0), x1), y1) in v0
-                    .chunks_exact_mut(2)
-                    .zip(w0.chunks_exact(2))
-                    .zip(v1.chunks_exact_mut(2))
-                    .zip(w1.chunks_exact(2))
+                    .chunks_exact_mut(per)
+                    .zip(w0.chunks_exact(per))
+                    .zip(v1.chunks_exact_mut(per))
+                    .zip(w1.chunks_exact(per))
                 {
-                    let (p0, q0) = (simd.mul_f64s(x0[0], y0[0]), simd.mul_f64s(x0[1], y0[1]));
-                    let (p1, q1) = (simd.mul_f64s(x1[0], y1[0]), simd.mul_f64s(x1[1], y1[1]));
+                    let (p0, p1) = (simd.mul_f64s(x0[0], y0[0]), simd.mul_f64s(x1[0], y1[0]));
                     x0[0] = p0;
-                    x0[1] = q0;
                     x1[0] = p1;
-                    x1[1] = q1;
                     a0 = simd.add_f64s(a0, p0);
-                    b0 = simd.add_f64s(b0, q0);
                     a1 = simd.add_f64s(a1, p1);
-                    b1 = simd.add_f64s(b1, q1);
+                    if per == 2 {
+                        let (q0, q1) = (simd.mul_f64s(x0[1], y0[1]), simd.mul_f64s(x1[1], y1[1]));
+                        x0[1] = q0;
+                        x1[1] = q1;
+                        b0 = simd.add_f64s(b0, q0);
+                        b1 = simd.add_f64s(b1, q1);
+                    }
                 }
             }
             let t0 = mul_assign_tail(&mut r0[main..], &l0[main..]);
@@ -147,12 +172,15 @@ impl WithSimd for MulAssignRows<'_> {
             {
                 let (v, _) = S::as_mut_simd_f64s(&mut row[..main]);
                 let (w, _) = S::as_simd_f64s(&l[..main]);
-                for (x, y) in v.chunks_exact_mut(2).zip(w.chunks_exact(2)) {
-                    let (p, q) = (simd.mul_f64s(x[0], y[0]), simd.mul_f64s(x[1], y[1]));
+                for (x, y) in v.chunks_exact_mut(per).zip(w.chunks_exact(per)) {
+                    let p = simd.mul_f64s(x[0], y[0]);
                     x[0] = p;
-                    x[1] = q;
                     a = simd.add_f64s(a, p);
-                    b = simd.add_f64s(b, q);
+                    if per == 2 {
+                        let q = simd.mul_f64s(x[1], y[1]);
+                        x[1] = q;
+                        b = simd.add_f64s(b, q);
+                    }
                 }
             }
             let t = mul_assign_tail(&mut row[main..], &l[main..]);
@@ -179,14 +207,19 @@ impl WithSimd for ScaleInPlace<'_> {
             simd.splat_f64s(f64::MIN_POSITIVE),
             simd.splat_f64s(0.0),
         );
-        // Last cell first: right after a forward pass over the same array, its end is still
-        // in the L1 cache (every cell is scaled alone, so the order changes no result).
-        let (head, tail) = S::as_mut_simd_f64s(self.v);
+        // The cells before the first 64-byte boundary one by one, so that every vector is
+        // aligned (an unaligned one can straddle two cache lines); then the vectors, last
+        // first: right after a forward pass over the same array, its end is still in the L1
+        // cache. Every cell is scaled alone, so neither changes a result.
+        let skew = (self.v.as_ptr() as usize % 64) / std::mem::size_of::<f64>();
+        let (start, rest) = self.v.split_at_mut(((8 - skew) % 8).min(self.v.len()));
+        let (head, tail) = S::as_mut_simd_f64s(rest);
         scale_in_place(tail, self.s);
         for x in head.iter_mut().rev() {
             let p = simd.mul_f64s(*x, s);
             *x = simd.select_f64s(simd.less_than_f64s(p, floor), zero, p);
         }
+        scale_in_place(start, self.s);
     }
 }
 

@@ -206,7 +206,7 @@ impl Posterior {
         if let GridRows::Window { table, .. } = &likelihood
             && table.min() >= 2.0 * MIN_LINEAR_EVIDENCE
         {
-            return Ok(self.update_in_place(Engine::new(), &likelihood));
+            return Ok(self.update_in_place(Engine::widest(), &likelihood));
         }
         if let Some(log_evidence) = self.update_via_scratch(&likelihood) {
             return Ok(log_evidence);
@@ -473,8 +473,9 @@ mod tests {
 
     use super::*;
 
-    /// The in-place path, on the machine's engine and on the portable one, and the scratch
-    /// path give the same posterior and evidence, to the bit, over a sequence of
+    /// The in-place path, on the machine's widest engine (AVX-512 here, where the CPU has
+    /// it), its 4-lane one and the portable one, and the scratch path give the same posterior
+    /// and evidence, to the bit, over a sequence of
     /// measurements with rare counts, on a grid whose rows end in partial vectors.
     #[test]
     fn in_place_update_matches_the_scratch_path_bit_for_bit() {
@@ -487,6 +488,7 @@ mod tests {
         .unwrap();
         let mut fast = Posterior::uniform(grid);
         let mut portable = fast.clone();
+        let mut four = fast.clone();
         let mut slow = fast.clone();
         for (k, z) in [0, 3, 1, 0, 7, 2, 0, 0, 12, 1].into_iter().enumerate() {
             let at = Cell::new((5 * k) % 23, (3 * k + 1) % 17);
@@ -495,12 +497,14 @@ mod tests {
                 panic!("a plume's likelihoods are tabulated");
             };
             assert!(table.min() >= 2.0 * MIN_LINEAR_EVIDENCE, "z = {z}");
-            let a = fast.update_in_place(Engine::new(), &likelihood);
+            let a = fast.update_in_place(Engine::widest(), &likelihood);
             let b = portable.update_in_place(Engine::portable(), &likelihood);
+            let d = four.update_in_place(Engine::new(), &likelihood);
             let c = slow.update_via_scratch(&likelihood).unwrap();
-            assert_eq!(a.to_bits(), c.to_bits(), "evidence of measurement {k}");
-            assert_eq!(b.to_bits(), c.to_bits(), "evidence of measurement {k}");
-            for other in [&fast, &portable] {
+            for e in [a, b, d] {
+                assert_eq!(e.to_bits(), c.to_bits(), "evidence of measurement {k}");
+            }
+            for other in [&fast, &portable, &four] {
                 assert!(
                     other
                         .probs
