@@ -362,9 +362,9 @@ impl<const NC: usize, const VECS: usize, const L: bool, const S2: bool, const FU
         }
         // Band by band of rows, candidate by candidate: the band and the overlapping table
         // windows of neighbouring candidates stay in the L1 cache between candidates, and a
-        // candidate's accumulators stay in registers through the band (copied in and out
-        // once per band, not once per row). Each accumulator receives the same
-        // multiply-adds in the same order as row by row.
+        // candidate's accumulators are a local copy through the band, which the compiler
+        // keeps in registers (row by row, they went back to memory after every row). Each
+        // accumulator receives the same multiply-adds in the same order as row by row.
         let height = grid.height();
         for band in (0..height).step_by(BAND) {
             for i in 0..NC {

@@ -70,7 +70,8 @@ impl WithSimd for Scale<'_> {
 /// The update of eq. (9) over a realistic sequence of 100 measurements, beside 100 plain
 /// passes over the same array: `plain_pass` reads and writes every cell once (scaling,
 /// vectorised by the compiler for the baseline instruction set), `plain_pass_engine` the
-/// same in the instruction set the update runs in (AVX2 where the CPU has it),
+/// same in the instruction set the update runs in (`Engine::widest`: AVX-512 or AVX2 where
+/// the CPU has it),
 /// `product_pass` multiplies every cell by its likelihood (the unnormalised Bayes product);
 /// the ratios are the cost of one update in plain passes.
 fn update(c: &mut Criterion) {

@@ -15,6 +15,13 @@ use crate::{Error, Result};
 /// precision to subnormals or underflow to zero.
 const MIN_LINEAR_EVIDENCE: f64 = 1e-280;
 
+/// Whether `likelihood` can never send eq. (9) to the log-space path, so that the prior
+/// need not be kept: the evidence `sum pi l` is at least `min l` (the posterior sums to
+/// one), and a tabulated likelihood knows its smallest entry.
+fn cannot_underflow(likelihood: &GridRows<'_>) -> bool {
+    matches!(likelihood, GridRows::Window { table, .. } if table.min() >= 2.0 * MIN_LINEAR_EVIDENCE)
+}
+
 /// The posterior distribution `pi_k(theta)` of the source cell: `W x H` probabilities,
 /// non-negative and summing to one, stored contiguously in grid index order
 /// (`y * W + x`) and viewed as a `faer` matrix (entry `(x, y)`) by [`Posterior::as_mat`].
@@ -200,12 +207,7 @@ impl Posterior {
         self.grid.check(at)?;
         model.check_outcome(z)?;
         let likelihood = model.likelihoods(z, at);
-        // The evidence `sum pi l` is at least `min l` (the posterior sums to one), so a
-        // tabulated likelihood whose smallest entry is well above the linear threshold can
-        // never send the update to the log-space path, and the prior need not be kept.
-        if let GridRows::Window { table, .. } = &likelihood
-            && table.min() >= 2.0 * MIN_LINEAR_EVIDENCE
-        {
+        if cannot_underflow(&likelihood) {
             return Ok(self.update_in_place(Engine::widest(), &likelihood));
         }
         if let Some(log_evidence) = self.update_via_scratch(&likelihood) {
@@ -486,17 +488,18 @@ mod tests {
             Arc::new(PoissonSensor::new(5.0).unwrap()),
         )
         .unwrap();
+        let measurements: Vec<(Cell, u32)> = [0, 3, 1, 0, 7, 2, 0, 0, 12, 1]
+            .into_iter()
+            .enumerate()
+            .map(|(k, z)| (Cell::new((5 * k) % 23, (3 * k + 1) % 17), z))
+            .collect();
         let mut fast = Posterior::uniform(grid);
         let mut portable = fast.clone();
         let mut four = fast.clone();
         let mut slow = fast.clone();
-        for (k, z) in [0, 3, 1, 0, 7, 2, 0, 0, 12, 1].into_iter().enumerate() {
-            let at = Cell::new((5 * k) % 23, (3 * k + 1) % 17);
+        for (k, &(at, z)) in measurements.iter().enumerate() {
             let likelihood = model.likelihoods(z, at);
-            let GridRows::Window { table, .. } = &likelihood else {
-                panic!("a plume's likelihoods are tabulated");
-            };
-            assert!(table.min() >= 2.0 * MIN_LINEAR_EVIDENCE, "z = {z}");
+            assert!(cannot_underflow(&likelihood), "z = {z}");
             let a = fast.update_in_place(Engine::widest(), &likelihood);
             let b = portable.update_in_place(Engine::portable(), &likelihood);
             let d = four.update_in_place(Engine::new(), &likelihood);
@@ -516,10 +519,8 @@ mod tests {
         }
         // `update` takes the in-place path here, and gives the same result.
         let mut via_update = Posterior::uniform(grid);
-        for (k, z) in [0, 3, 1, 0, 7, 2, 0, 0, 12, 1].into_iter().enumerate() {
-            via_update
-                .update(&model, Cell::new((5 * k) % 23, (3 * k + 1) % 17), z)
-                .unwrap();
+        for &(at, z) in &measurements {
+            via_update.update(&model, at, z).unwrap();
         }
         assert_eq!(via_update, slow);
     }
