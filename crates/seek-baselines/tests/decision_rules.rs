@@ -43,7 +43,7 @@ fn plan(
     let s = state(model, pi, &visits, robot, motion, detection);
     let mut rng = Pcg64Mcg::seed_from_u64(1);
     let plan = policy.plan(&s, &mut rng).unwrap();
-    plan.check(motion, robot).unwrap();
+    plan.check(model.grid(), motion, robot).unwrap();
     assert_eq!(plan.steps.len(), 1, "baselines measure after every step");
     plan.steps[0]
 }
@@ -339,7 +339,7 @@ fn random_walk_is_uniform_over_legal_moves() {
         let n = 6000;
         for _ in 0..n {
             let plan = RandomWalk.plan(&s, &mut rng).unwrap();
-            plan.check(motion, robot).unwrap();
+            plan.check(m.grid(), motion, robot).unwrap();
             *counts.entry(plan.steps[0]).or_insert(0usize) += 1;
         }
         assert_eq!(counts.len(), moves);

@@ -18,7 +18,7 @@ fn plan(d: &Decision, params: BlmpcParams) -> Plan {
     let policy = params.validate().unwrap();
     let mut rng = rand_pcg::Pcg64::new(0, 0);
     let plan = policy.plan(&d.state(), &mut rng).unwrap();
-    plan.check(d.motion(), d.robot).unwrap();
+    plan.check(d.model.grid(), d.motion(), d.robot).unwrap();
     plan
 }
 

@@ -154,7 +154,7 @@ fn check_against_exhaustive(inst: &Instance, limit: u64) -> Result<(), TestCaseE
     for s in [&exact, &fast, &bounded] {
         prop_assert_eq!(s.steps.len(), inst.horizon);
         seek_policy::Plan::new(s.steps.clone())
-            .check(inst.world.motion, inst.world.robot)
+            .check(inst.world.model.grid(), inst.world.motion, inst.world.robot)
             .map_err(|e| TestCaseError::fail(e.to_string()))?;
         prop_assert!(
             s.steps
@@ -203,7 +203,7 @@ proptest! {
         let costs = state.costs;
         match policy.plan(&state, &mut rand_pcg::Pcg64::seed_from_u64(0)) {
             Ok(plan) => {
-                plan.check(inst.world.motion, inst.world.robot)
+                plan.check(inst.world.model.grid(), inst.world.motion, inst.world.robot)
                     .map_err(|e| TestCaseError::fail(e.to_string()))?;
                 let walk = plan.steps.len() as f64 * costs.move_time;
                 prop_assert!(plan.steps.len() <= inst.horizon);

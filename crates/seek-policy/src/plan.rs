@@ -1,6 +1,6 @@
 //! What a policy returns.
 
-use seek_core::{Cell, Motion};
+use seek_core::{Cell, Grid, Motion};
 
 use crate::{Error, Result};
 
@@ -44,17 +44,26 @@ impl Plan {
         self
     }
 
-    /// Checks that the plan is non-empty and that every step is one move of `motion`
-    /// starting at `from`.
+    /// Checks that the plan is non-empty and that every step is a cell of `grid` one move of
+    /// `motion` from the one before, the first from `from`. Where plans enter the simulator
+    /// they are checked with this before any step is taken, so a plan from an outside policy
+    /// can never move the robot off the grid (or corrupt a visit count).
     ///
     /// # Errors
     /// [`Error::InvalidPlan`] naming the first bad step.
-    pub fn check(&self, motion: Motion, from: Cell) -> Result<()> {
+    pub fn check(&self, grid: Grid, motion: Motion, from: Cell) -> Result<()> {
         if self.steps.is_empty() {
             return Err(Error::InvalidPlan("no steps".into()));
         }
         let mut at = from;
         for (i, &next) in self.steps.iter().enumerate() {
+            if grid.check(next).is_err() {
+                return Err(Error::InvalidPlan(format!(
+                    "step {i}: {next} is outside the {} x {} grid",
+                    grid.width(),
+                    grid.height()
+                )));
+            }
             if !motion.is_step(at, next) {
                 return Err(Error::InvalidPlan(format!(
                     "step {i}: {at} -> {next} is not a move"

@@ -1,18 +1,23 @@
 //! One episode: measure, update, plan, move, until found or out of time.
+//!
+//! [`Episode`] is the episode as a value that advances one planning window at a time, so a
+//! caller can look at the belief between decisions, step it with a policy, or hand it a plan
+//! made elsewhere (a notebook, another language). [`run_episode`] is the loop over it.
 
 use std::time::Instant;
 
 use rand::{Rng, RngExt};
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use seek_bayes::Posterior;
 use seek_core::{Cell, VisitCounts};
 use seek_policy::{Plan, Policy, SearchState};
 
-use crate::Result;
 use crate::initial::positive_first_hit_distribution;
 use crate::scenario::{InitialMeasurement, Scenario};
 use crate::seeds::EpisodeSeeds;
+use crate::{Error, Result};
 
 /// The metrics of one episode (SPEC section 7; the names are fixed).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -23,7 +28,10 @@ pub struct EpisodeResult {
     pub moves: usize,
     /// Measurements taken, the first one at the start included.
     pub measurements: usize,
-    /// `trajectory_length * move_time + measurements * dt`, simulated seconds.
+    /// `trajectory_length * move_time + measurements * dt`, simulated seconds. An episode that
+    /// fails by running out of time stops at the first step or measurement that reaches
+    /// `max_time`, so its `search_time` can pass `max_time` by at most one measurement `dt`
+    /// (or one step `move_time`): it is the time the robot actually spent, not capped.
     pub search_time: f64,
     /// Whether the source was found before `max_time` and the step cap.
     pub found: bool,
@@ -69,12 +77,413 @@ pub fn run_episode(
     run_episode_observed(scenario, policy, seeds, &mut ())
 }
 
+/// [`run_episode`] reporting to an [`Observer`].
+///
+/// # Errors
+/// As [`run_episode`].
+pub fn run_episode_observed(
+    scenario: &Scenario,
+    policy: &dyn Policy,
+    seeds: EpisodeSeeds,
+    observer: &mut dyn Observer,
+) -> Result<EpisodeResult> {
+    let mut episode = Episode::start_observed(scenario, seeds, observer)?;
+    while !episode.is_done() {
+        episode.step(policy, observer)?;
+    }
+    Ok(episode.result())
+}
+
+/// How an episode stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Status {
+    /// Waiting for the next plan.
+    Running,
+    /// The source was found.
+    Found,
+    /// `max_time` or the step cap was reached first, or no step fitted the time left.
+    OutOfTime,
+}
+
+/// One episode in progress: the robot's belief, cell, visits and clock, and the world's
+/// source, advanced one planning window at a time.
+///
+/// [`Episode::start`] places the robot and the source and takes the first measurement; each
+/// [`Episode::step`] asks a policy for a plan (with the episode's policy stream) and
+/// [`Episode::execute`]s it: the steps one by one (found on arrival with probability
+/// `detection`, the search-theory update after a visit that did not find it), then the next
+/// measurement. [`run_episode`] is `start` followed by `step` until [`Episode::is_done`], so
+/// stepping by hand with the same policy gives the same result to the bit.
+///
+/// # Example
+/// ```
+/// use std::sync::Arc;
+/// use seek_bayes::ObservationModel;
+/// use seek_core::{Cell, Connectivity, Grid, Motion};
+/// use seek_field::{PlumeParams, PoissonSensor};
+/// use seek_policy::Plan;
+/// use seek_sim::{Episode, EpisodeSeeds, Placement, Scenario, SourcePlacement};
+///
+/// let grid = Grid::new(9, 9)?;
+/// let model = ObservationModel::new(
+///     grid,
+///     Arc::new(PlumeParams::default().validate()?),
+///     Arc::new(PoissonSensor::new(5.0)?),
+/// )?;
+/// let scenario = Scenario::new(Arc::new(model), Motion::new(Connectivity::Four, true))
+///     .with_source(SourcePlacement::Cell(Cell::new(2, 4)))
+///     .with_start(Placement::Cell(Cell::new(4, 4)))
+///     .validate()?;
+/// let mut episode = Episode::start(&scenario, EpisodeSeeds::derive(1, "demo", "by-hand", 0))?;
+/// // Two steps west, chosen by hand: the second one arrives at the source.
+/// episode.execute(&Plan::new(vec![Cell::new(3, 4), Cell::new(2, 4)]), &mut ())?;
+/// assert!(episode.is_done() && episode.result().found);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Episode {
+    scenario: Scenario,
+    start: Cell,
+    source: Cell,
+    posterior: Posterior,
+    visits: VisitCounts,
+    robot: Cell,
+    steps: usize,
+    moves: usize,
+    measurements: usize,
+    elapsed: f64,
+    unproven_plans: usize,
+    status: Status,
+    noise: ChaCha8Rng,
+    policy_rng: ChaCha8Rng,
+    clock: Instant,
+}
+
+impl Episode {
+    /// Places the robot and the source with the streams of `seeds` and takes the first
+    /// measurement at the start.
+    ///
+    /// # Errors
+    /// A scenario whose first measurement cannot be drawn (a positive first measurement where
+    /// no hit is possible), or an estimator update that is refused.
+    pub fn start(scenario: &Scenario, seeds: EpisodeSeeds) -> Result<Self> {
+        Self::start_observed(scenario, seeds, &mut ())
+    }
+
+    /// [`Episode::start`] reporting to an [`Observer`].
+    ///
+    /// # Errors
+    /// As [`Episode::start`].
+    pub fn start_observed(
+        scenario: &Scenario,
+        seeds: EpisodeSeeds,
+        observer: &mut dyn Observer,
+    ) -> Result<Self> {
+        let clock = Instant::now();
+        let model = scenario.model.as_ref();
+        let grid = model.grid();
+        let mut world = seeds.world_rng();
+        let mut noise = seeds.sensor_rng();
+
+        // Placement and the first measurement. The start is a visit that did not find the
+        // source: the prior excludes it, and no source is ever placed there.
+        let (start, placed) = scenario.place(&mut world);
+        let posterior = Posterior::uniform_except(grid, &[start])?;
+        let (source, first) = match placed {
+            Some(source) => {
+                let rate = model.rate(source, start);
+                let z = match scenario.initial_measurement {
+                    InitialMeasurement::Sampled => model.sensor().sample(rate, &mut noise),
+                    InitialMeasurement::Positive => positive_sample(scenario, rate, &mut world)?,
+                };
+                (source, z)
+            }
+            None => {
+                // Source from the belief after the first measurement (SPEC section 10).
+                let z = match scenario.initial_measurement {
+                    InitialMeasurement::Positive => positive_first_hit(scenario, &mut world)?,
+                    InitialMeasurement::Sampled => {
+                        // Drawn from the prior predictive: a source from the prior, then z.
+                        let t = posterior.sample(&mut world);
+                        model.sensor().sample(model.rate(t, start), &mut world)
+                    }
+                };
+                let mut belief = posterior.clone();
+                belief.update(model, start, z)?;
+                (belief.sample(&mut world), z)
+            }
+        };
+        observer.on_start(start, source, &posterior);
+        let mut visits = VisitCounts::new(grid);
+        visits.visit(start);
+        let mut episode = Self {
+            scenario: scenario.clone(),
+            start,
+            source,
+            posterior,
+            visits,
+            robot: start,
+            steps: 0,
+            moves: 0,
+            measurements: 0,
+            elapsed: 0.0,
+            unproven_plans: 0,
+            status: Status::Running,
+            noise,
+            policy_rng: seeds.policy_rng(),
+            clock,
+        };
+        episode.measure(first, observer)?;
+        Ok(episode)
+    }
+
+    /// The scenario.
+    #[must_use]
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// What the robot knows now: what a policy is given to decide.
+    #[must_use]
+    pub fn state(&self) -> SearchState<'_> {
+        search_state(
+            &self.scenario,
+            &self.posterior,
+            &self.visits,
+            self.robot,
+            self.elapsed,
+            (self.steps, self.measurements),
+        )
+    }
+
+    /// The posterior `pi_k`, updated with the latest measurement.
+    #[must_use]
+    pub fn posterior(&self) -> &Posterior {
+        &self.posterior
+    }
+
+    /// The robot's cell.
+    #[must_use]
+    pub fn robot(&self) -> Cell {
+        self.robot
+    }
+
+    /// The robot's start.
+    #[must_use]
+    pub fn start_cell(&self) -> Cell {
+        self.start
+    }
+
+    /// The true source (the simulator's secret: a policy never sees it).
+    #[must_use]
+    pub fn source(&self) -> Cell {
+        self.source
+    }
+
+    /// Visits of every cell so far, the start included.
+    #[must_use]
+    pub fn visits(&self) -> &VisitCounts {
+        &self.visits
+    }
+
+    /// Simulated seconds so far.
+    #[must_use]
+    pub fn elapsed(&self) -> f64 {
+        self.elapsed
+    }
+
+    /// How the episode stands.
+    #[must_use]
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    /// Whether the episode has ended (source found, or out of time).
+    #[must_use]
+    pub fn is_done(&self) -> bool {
+        self.status != Status::Running
+    }
+
+    /// The episode's policy stream, for a policy driven from outside [`Episode::step`] that
+    /// should draw the same numbers as it would inside.
+    pub fn policy_rng(&mut self) -> &mut dyn Rng {
+        &mut self.policy_rng
+    }
+
+    /// The metrics so far; final once [`Episode::is_done`].
+    #[must_use]
+    pub fn result(&self) -> EpisodeResult {
+        let costs = self.scenario.costs;
+        EpisodeResult {
+            trajectory_length: self.steps,
+            moves: self.moves,
+            measurements: self.measurements,
+            search_time: self.steps as f64 * costs.move_time
+                + self.measurements as f64 * costs.measurement_time,
+            found: self.status == Status::Found,
+            final_entropy: self.posterior.entropy(),
+            wall_us: u64::try_from(self.clock.elapsed().as_micros()).unwrap_or(u64::MAX),
+            start: self.start,
+            source: self.source,
+            unproven_plans: self.unproven_plans,
+        }
+    }
+
+    /// Asks `policy` for a plan (with the episode's policy stream) and executes it. A policy
+    /// that finds no step fitting the time left ([`seek_policy::Error::Infeasible`]) ends the
+    /// episode out of time. Does nothing once the episode is done.
+    ///
+    /// # Errors
+    /// The policy's other errors, an illegal plan, or a refused estimator update; the episode
+    /// is then left as it was before the plan's first illegal step.
+    pub fn step(&mut self, policy: &dyn Policy, observer: &mut dyn Observer) -> Result<()> {
+        if self.is_done() {
+            return Ok(());
+        }
+        let state = search_state(
+            &self.scenario,
+            &self.posterior,
+            &self.visits,
+            self.robot,
+            self.elapsed,
+            (self.steps, self.measurements),
+        );
+        match policy.plan(&state, &mut self.policy_rng) {
+            Ok(plan) => self.execute(&plan, observer),
+            // No step fits in the time left: the episode has run out of time.
+            Err(seek_policy::Error::Infeasible { .. }) => {
+                self.status = Status::OutOfTime;
+                Ok(())
+            }
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    /// Executes `plan` (steps from the robot's cell, one move of the motion model each, on
+    /// the grid), then takes the next measurement unless the episode ended on the way.
+    ///
+    /// # Errors
+    /// [`Error::Episode`] once the episode is done, or a plan that is empty, leaves the grid
+    /// or is not a sequence of moves (checked before any step is taken), or a refused
+    /// estimator update.
+    pub fn execute(&mut self, plan: &Plan, observer: &mut dyn Observer) -> Result<()> {
+        if self.is_done() {
+            return Err(Error::Episode("the episode is over: no plan can be executed".into()));
+        }
+        let scenario = &self.scenario;
+        plan.check(scenario.model.grid(), scenario.motion, self.robot)?;
+        if plan.info.proven_optimal == Some(false) {
+            self.unproven_plans += 1;
+        }
+        observer.on_plan(plan);
+        let (move_time, max_time, max_steps) =
+            (scenario.costs.move_time, scenario.max_time, scenario.max_steps);
+        let detection = scenario.detection;
+        for &next in &plan.steps {
+            self.steps += 1;
+            self.elapsed += move_time;
+            if next != self.robot {
+                self.moves += 1;
+            }
+            self.robot = next;
+            self.visits.visit(next);
+            if self.elapsed > max_time {
+                observer.on_step(self.elapsed, next, false);
+                self.status = Status::OutOfTime;
+                return Ok(());
+            }
+            let found =
+                next == self.source && (detection >= 1.0 || self.noise.random::<f64>() < detection);
+            observer.on_step(self.elapsed, next, found);
+            if found {
+                self.status = Status::Found;
+                return Ok(());
+            }
+            self.posterior.observe_absence(next, detection)?;
+            if self.elapsed >= max_time || self.steps >= max_steps {
+                self.status = Status::OutOfTime;
+                return Ok(());
+            }
+        }
+        let model = self.scenario.model.as_ref();
+        let z = model
+            .sensor()
+            .sample(model.rate(self.source, self.robot), &mut self.noise);
+        self.measure(z, observer)
+    }
+
+    /// Takes the measurement `z` at the robot's cell: `dt` seconds, eq. (9); ends the episode
+    /// when that reaches `max_time`.
+    fn measure(&mut self, z: u32, observer: &mut dyn Observer) -> Result<()> {
+        self.measurements += 1;
+        self.elapsed += self.scenario.costs.measurement_time;
+        self.posterior
+            .update(self.scenario.model.as_ref(), self.robot, z)?;
+        observer.on_measurement(self.elapsed, self.robot, z, &self.posterior);
+        if self.elapsed >= self.scenario.max_time {
+            self.status = Status::OutOfTime;
+        }
+        Ok(())
+    }
+}
+
+/// What the robot knows, from the parts of an [`Episode`] (a function of fields rather than a
+/// method, so the policy stream can be borrowed beside it).
+fn search_state<'a>(
+    scenario: &'a Scenario,
+    posterior: &'a Posterior,
+    visits: &'a VisitCounts,
+    robot: Cell,
+    elapsed: f64,
+    (steps, measurements): (usize, usize),
+) -> SearchState<'a> {
+    SearchState {
+        model: scenario.model.as_ref(),
+        motion: scenario.motion,
+        posterior,
+        robot,
+        visits,
+        detection: scenario.detection,
+        costs: scenario.costs,
+        budget_left: Some(scenario.max_time - elapsed),
+        steps_taken: steps,
+        measurements_taken: measurements,
+    }
+}
+
 /// Draws the first measurement conditioned on `z >= 1` from `p(z | rate)`.
-fn positive_sample(scenario: &Scenario, rate: f64, rng: &mut dyn Rng) -> u32 {
+///
+/// # Errors
+/// [`Error::Episode`] when no hit is possible at `rate` (a source placed where the start
+/// cannot sense it, so "positive" cannot be honoured).
+fn positive_sample(scenario: &Scenario, rate: f64, rng: &mut dyn Rng) -> Result<u32> {
     let sensor = scenario.model.sensor();
     let n = scenario.model.outcome_count().max(2);
     let weights: Vec<f64> = (1..n).map(|z| sensor.likelihood(z, rate)).collect();
-    categorical(&weights, rng).map_or(1, |i| i as u32 + 1)
+    categorical(&weights, rng)
+        .map(|i| i as u32 + 1)
+        .ok_or_else(|| {
+            Error::Episode(format!(
+                "scenario.initial_measurement = \"positive\": no hit is possible at the start (rate {rate} at the source's distance)"
+            ))
+        })
+}
+
+/// The first measurement of SPEC section 10, conditioned on a hit in an unbounded plane.
+///
+/// # Errors
+/// [`Error::Episode`] when the field gives no hit at any distance.
+fn positive_first_hit(scenario: &Scenario, rng: &mut dyn Rng) -> Result<u32> {
+    positive_first_hit_distribution(&scenario.model)
+        .and_then(|p| categorical(&p, rng))
+        .map(|h| h as u32)
+        .ok_or_else(|| {
+            Error::Episode(
+                "scenario.initial_measurement = \"positive\": the field gives no hit at any distance"
+                    .into(),
+            )
+        })
 }
 
 /// Index drawn with probability proportional to `weights` (inverse CDF); `None` if all zero.
@@ -92,132 +501,4 @@ fn categorical(weights: &[f64], rng: &mut dyn Rng) -> Option<usize> {
         }
     }
     weights.iter().rposition(|&w| w > 0.0)
-}
-
-/// [`run_episode`] reporting to an [`Observer`].
-///
-/// # Errors
-/// As [`run_episode`].
-pub fn run_episode_observed(
-    scenario: &Scenario,
-    policy: &dyn Policy,
-    seeds: EpisodeSeeds,
-    observer: &mut dyn Observer,
-) -> Result<EpisodeResult> {
-    let clock = Instant::now();
-    let model = scenario.model.as_ref();
-    let grid = model.grid();
-    let sensor = model.sensor();
-    let mut world = seeds.world_rng();
-    let mut noise = seeds.sensor_rng();
-    let mut policy_rng = seeds.policy_rng();
-
-    // Placement and the first measurement. The start is a visit that did not find the
-    // source: the prior excludes it, and no source is ever placed there.
-    let (start, placed) = scenario.place(&mut world);
-    let mut posterior = Posterior::uniform_except(grid, &[start])?;
-    let (source, first) = match placed {
-        Some(source) => {
-            let rate = model.rate(source, start);
-            let z = match scenario.initial_measurement {
-                InitialMeasurement::Sampled => sensor.sample(rate, &mut noise),
-                InitialMeasurement::Positive => positive_sample(scenario, rate, &mut world),
-            };
-            (source, z)
-        }
-        None => {
-            // Source from the belief after the first measurement (SPEC section 10).
-            let z = match scenario.initial_measurement {
-                InitialMeasurement::Positive => positive_first_hit_distribution(model)
-                    .and_then(|p| categorical(&p, &mut world))
-                    .map_or(1, |h| h as u32),
-                InitialMeasurement::Sampled => {
-                    // Drawn from the prior predictive: a source from the prior, then z.
-                    let t = posterior.sample(&mut world);
-                    sensor.sample(model.rate(t, start), &mut world)
-                }
-            };
-            let mut belief = posterior.clone();
-            belief.update(model, start, z)?;
-            (belief.sample(&mut world), z)
-        }
-    };
-    observer.on_start(start, source, &posterior);
-
-    let motion = scenario.motion;
-    let mut visits = VisitCounts::new(grid);
-    visits.visit(start);
-    let (mut robot, mut steps, mut moves, mut measurements) = (start, 0usize, 0usize, 0usize);
-    let mut elapsed = 0.0_f64;
-    let mut z = first;
-    let mut unproven_plans = 0;
-    let found = 'episode: loop {
-        measurements += 1;
-        elapsed += scenario.costs.measurement_time;
-        posterior.update(model, robot, z)?;
-        observer.on_measurement(elapsed, robot, z, &posterior);
-        if elapsed >= scenario.max_time {
-            break false;
-        }
-        let state = SearchState {
-            model,
-            motion,
-            posterior: &posterior,
-            robot,
-            visits: &visits,
-            detection: scenario.detection,
-            costs: scenario.costs,
-            budget_left: Some(scenario.max_time - elapsed),
-            steps_taken: steps,
-            measurements_taken: measurements,
-        };
-        let plan = match policy.plan(&state, &mut policy_rng) {
-            Ok(plan) => plan,
-            // No step fits in the time left: the episode has run out of time.
-            Err(seek_policy::Error::Infeasible { .. }) => break false,
-            Err(e) => return Err(e.into()),
-        };
-        plan.check(motion, robot)?;
-        if plan.info.proven_optimal == Some(false) {
-            unproven_plans += 1;
-        }
-        observer.on_plan(&plan);
-        for &next in &plan.steps {
-            steps += 1;
-            elapsed += scenario.costs.move_time;
-            if next != robot {
-                moves += 1;
-            }
-            robot = next;
-            visits.visit(robot);
-            if elapsed > scenario.max_time {
-                observer.on_step(elapsed, robot, false);
-                break 'episode false;
-            }
-            let found = robot == source
-                && (scenario.detection >= 1.0 || noise.random::<f64>() < scenario.detection);
-            observer.on_step(elapsed, robot, found);
-            if found {
-                break 'episode true;
-            }
-            posterior.observe_absence(robot, scenario.detection)?;
-            if elapsed >= scenario.max_time || steps >= scenario.max_steps {
-                break 'episode false;
-            }
-        }
-        z = sensor.sample(model.rate(source, robot), &mut noise);
-    };
-    Ok(EpisodeResult {
-        trajectory_length: steps,
-        moves,
-        measurements,
-        search_time: steps as f64 * scenario.costs.move_time
-            + measurements as f64 * scenario.costs.measurement_time,
-        found,
-        final_entropy: posterior.entropy(),
-        wall_us: u64::try_from(clock.elapsed().as_micros()).unwrap_or(u64::MAX),
-        start,
-        source,
-        unproven_plans,
-    })
 }

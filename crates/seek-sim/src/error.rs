@@ -20,6 +20,10 @@ pub enum Error {
     /// The estimator refused an update.
     #[error("estimator: {0}")]
     Bayes(#[from] seek_bayes::Error),
+    /// An episode that cannot go on as asked (a plan after its end, a first measurement
+    /// that cannot be drawn).
+    #[error("episode: {0}")]
+    Episode(String),
     /// A grid problem.
     #[error(transparent)]
     Grid(#[from] seek_core::Error),

@@ -59,7 +59,7 @@ mod scenario;
 mod seeds;
 mod trace;
 
-pub use episode::{EpisodeResult, Observer, run_episode, run_episode_observed};
+pub use episode::{Episode, EpisodeResult, Observer, Status, run_episode, run_episode_observed};
 pub use error::{Error, Result};
 pub use initial::positive_first_hit_distribution;
 pub use scenario::{InitialMeasurement, Placement, Scenario, ScenarioBuilder, SourcePlacement};

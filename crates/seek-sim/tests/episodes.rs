@@ -326,3 +326,136 @@ fn an_infeasible_plan_ends_the_episode_as_out_of_time() {
     assert!(!r.found);
     assert_eq!((r.measurements, r.trajectory_length), (9, 8));
 }
+
+/// Steps toward the posterior's most probable cell, drawing a coin from the policy stream to
+/// break its own ties, so that a stepped episode must pass the same stream to match.
+#[derive(Debug)]
+struct ToMapWithCoin;
+
+impl Policy for ToMapWithCoin {
+    fn plan(&self, s: &SearchState<'_>, rng: &mut dyn rand::Rng) -> Result<Plan> {
+        let goal = s.posterior.map_cell();
+        let coin = rand::RngExt::random::<bool>(rng);
+        let mut best: Vec<Cell> = s.successors().collect();
+        best.sort_by_key(|c| c.manhattan(goal));
+        let d = best[0].manhattan(goal);
+        best.retain(|c| c.manhattan(goal) == d);
+        let pick = if coin { best[best.len() - 1] } else { best[0] };
+        Ok(Plan::new(vec![pick, pick]))
+    }
+}
+
+#[test]
+fn stepping_an_episode_by_hand_gives_run_episodes_result() {
+    let scenario = Scenario::new(model(21), four())
+        .with_start(Placement::Uniform)
+        .with_source(SourcePlacement::Uniform)
+        .with_min_start_distance(6.0)
+        .with_max_time(400.0)
+        .validate()
+        .unwrap();
+    let mut found = 0;
+    for i in 0..20 {
+        let seeds = EpisodeSeeds::derive(11, "stepped", "to-map", i);
+        let whole = run_episode(&scenario, &ToMapWithCoin, seeds).unwrap();
+        let mut episode = seek_sim::Episode::start(&scenario, seeds).unwrap();
+        let mut decisions = 0;
+        while !episode.is_done() {
+            assert_eq!(episode.state().robot, episode.robot());
+            episode.step(&ToMapWithCoin, &mut ()).unwrap();
+            decisions += 1;
+        }
+        let stepped = episode.result();
+        let same = |r: &seek_sim::EpisodeResult| {
+            (
+                r.trajectory_length,
+                r.moves,
+                r.measurements,
+                r.search_time.to_bits(),
+                r.found,
+                r.final_entropy.to_bits(),
+                r.start,
+                r.source,
+            )
+        };
+        assert_eq!(same(&stepped), same(&whole), "episode {i}");
+        assert_eq!(stepped.measurements, decisions + usize::from(!stepped.found));
+        found += usize::from(stepped.found);
+        // Stepping a finished episode changes nothing; executing a plan there is refused.
+        episode.step(&ToMapWithCoin, &mut ()).unwrap();
+        assert_eq!(same(&episode.result()), same(&whole));
+        let e = episode
+            .execute(&Plan::new(vec![episode.robot()]), &mut ())
+            .unwrap_err();
+        assert!(e.to_string().contains("episode is over"), "{e}");
+    }
+    // Both endings are exercised: found, and out of time.
+    assert!((1..20).contains(&found), "found {found} of 20");
+}
+
+#[test]
+fn a_plan_off_the_grid_is_refused_before_any_step() {
+    let scenario = Scenario::new(model(6), four())
+        .with_start(Placement::Cell(Cell::new(0, 0)))
+        .with_source(SourcePlacement::Cell(Cell::new(5, 5)))
+        .validate()
+        .unwrap();
+    let mut episode =
+        seek_sim::Episode::start(&scenario, EpisodeSeeds::derive(1, "s", "p", 0)).unwrap();
+    let before = episode.visits().clone();
+    // (1, 0) is a move, (1, 6) is off the 6 x 6 grid even though (1, 5) -> (1, 6) is one step.
+    let steps: Vec<Cell> = (0..=6).map(|y| Cell::new(1, y)).collect();
+    let e = episode
+        .execute(&Plan::new([vec![Cell::new(1, 0)], steps[1..].to_vec()].concat()), &mut ())
+        .unwrap_err();
+    assert!(e.to_string().contains("(1, 6) is outside the 6 x 6 grid"), "{e}");
+    assert_eq!(episode.visits(), &before, "no visit was counted");
+    assert_eq!((episode.robot(), episode.result().trajectory_length), (Cell::new(0, 0), 0));
+    // A jump is refused too, naming the step.
+    let e = episode
+        .execute(&Plan::new(vec![Cell::new(2, 0)]), &mut ())
+        .unwrap_err();
+    assert!(e.to_string().contains("step 0: (0, 0) -> (2, 0) is not a move"), "{e}");
+}
+
+#[test]
+fn a_positive_first_measurement_that_cannot_happen_is_an_error() {
+    // An exponential field of length 0.01: at distance 20 the rate underflows to exactly 0,
+    // so no hit is possible at the start and "positive" cannot be honoured.
+    let model = Arc::new(
+        ObservationModel::new(
+            Grid::new(25, 3).unwrap(),
+            Arc::new(
+                seek_field::ExponentialParams {
+                    release_rate: 1.0,
+                    length: 0.01,
+                }
+                .validate()
+                .unwrap(),
+            ),
+            Arc::new(PoissonSensor::new(5.0).unwrap()),
+        )
+        .unwrap(),
+    );
+    assert_eq!(model.rate(Cell::new(21, 1), Cell::new(1, 1)), 0.0);
+    let scenario = Scenario::new(model, four())
+        .with_start(Placement::Cell(Cell::new(1, 1)))
+        .with_source(SourcePlacement::Cell(Cell::new(21, 1)))
+        .with_initial_measurement(InitialMeasurement::Positive)
+        .validate()
+        .unwrap();
+    let e = run_episode(&scenario, &Stay, EpisodeSeeds::derive(1, "s", "p", 0)).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("initial_measurement = \"positive\": no hit is possible at the start"),
+        "{e}"
+    );
+    // One cell away a hit is possible, and the same scenario runs.
+    let near = Scenario::new(scenario.model().clone(), four())
+        .with_start(Placement::Cell(Cell::new(20, 1)))
+        .with_source(SourcePlacement::Cell(Cell::new(21, 1)))
+        .with_initial_measurement(InitialMeasurement::Positive)
+        .validate()
+        .unwrap();
+    assert!(run_episode(&near, &Stay, EpisodeSeeds::derive(1, "s", "p", 0)).is_ok());
+}
