@@ -42,6 +42,10 @@ impl fmt::Display for ConfigError {
 impl std::error::Error for ConfigError {}
 
 /// Everything that can go wrong in this crate.
+///
+/// Every message is whole by itself: it names the file and says the cause, which is
+/// therefore not also given as the error's `source()` (a chain printer such as anyhow's
+/// `{:#}` would print it twice).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
@@ -49,12 +53,12 @@ pub enum Error {
     #[error(transparent)]
     Config(#[from] Box<ConfigError>),
     /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Io {
         /// The file or folder.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A result file that does not parse or does not belong to the experiment.
     #[error("{}:{line}: {message}", path.display())]
@@ -73,7 +77,7 @@ pub enum Error {
     #[error("{0}")]
     Usage(String),
     /// An episode that could not go on (a policy that failed to plan, for example).
-    #[error("episode {episode} of policy {policy} in scenario {scenario}: {source}")]
+    #[error("episode {episode} of policy {policy} in scenario {scenario}: {cause}")]
     Episode {
         /// The scenario label.
         scenario: String,
@@ -82,18 +86,26 @@ pub enum Error {
         /// The episode index.
         episode: u64,
         /// The simulator's error.
-        source: seek_sim::Error,
+        cause: seek_sim::Error,
     },
     /// A figure that could not be drawn.
     #[error("plot: {0}")]
     Plot(String),
     /// JSON that could not be written or read.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Json {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: serde_json::Error,
+        cause: serde_json::Error,
+    },
+    /// A run folder that another process is writing to.
+    #[error("{} is in use by {holder}: wait for it to finish, or use another --out", dir.display())]
+    Busy {
+        /// The run folder.
+        dir: PathBuf,
+        /// Who holds it, as the holder recorded itself.
+        holder: String,
     },
 }
 
@@ -105,10 +117,10 @@ impl From<ConfigError> for Error {
 
 impl Error {
     /// An I/O error on `path`.
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: impl Into<PathBuf>, cause: std::io::Error) -> Self {
         Self::Io {
             path: path.into(),
-            source,
+            cause,
         }
     }
 }

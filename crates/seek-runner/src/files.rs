@@ -55,18 +55,23 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     })
 }
 
-/// Reads `episodes.jsonl`. A last line that is incomplete or does not parse (a run killed
-/// while writing it) is left out and, with `repair`, cut from the file; any other bad line
-/// is an error. A missing file has no records.
+/// The records of the text of an `episodes.jsonl`, and the length of its good part.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParsedEpisodes {
+    /// The records, in file order.
+    pub records: Vec<EpisodeRecord>,
+    /// Bytes up to the end of the last good line: shorter than the text when its last line
+    /// is incomplete or does not parse (a run killed while writing it).
+    pub good_len: usize,
+}
+
+/// Parses the text of an `episodes.jsonl`: one record per line, blank lines skipped. A last
+/// line that is incomplete or does not parse is left out (see [`ParsedEpisodes::good_len`]);
+/// any other bad line is an error naming its 1-based line number.
 ///
 /// # Errors
-/// I/O errors, and a bad line other than the last.
-pub fn read_episodes(path: &Path, repair: bool) -> Result<Vec<EpisodeRecord>> {
-    let bytes = match fs::read(path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(Error::io(path, e)),
-    };
+/// The line number of a bad line that is not the last, with what is wrong.
+pub fn parse_episodes(bytes: &[u8]) -> std::result::Result<ParsedEpisodes, (usize, String)> {
     let mut records = Vec::new();
     let mut offset = 0usize;
     let lines: Vec<&[u8]> = bytes.split_inclusive(|&b| b == b'\n').collect();
@@ -83,27 +88,43 @@ pub fn read_episodes(path: &Path, repair: bool) -> Result<Vec<EpisodeRecord>> {
         };
         match parsed {
             Some(r) => records.push(r),
-            None if i + 1 == lines.len() => {
-                if repair {
-                    let f = OpenOptions::new()
-                        .write(true)
-                        .open(path)
-                        .map_err(|e| Error::io(path, e))?;
-                    f.set_len(offset as u64).map_err(|e| Error::io(path, e))?;
-                }
-                break;
-            }
-            None => {
-                return Err(Error::Record {
-                    path: path.to_owned(),
-                    line: i + 1,
-                    message: "not an episode record".into(),
-                });
-            }
+            None if i + 1 == lines.len() => break,
+            None => return Err((i + 1, "not an episode record".into())),
         }
         offset += line.len();
     }
-    Ok(records)
+    Ok(ParsedEpisodes {
+        records,
+        good_len: offset,
+    })
+}
+
+/// Reads `episodes.jsonl` ([`parse_episodes`]). A last line that is incomplete or does not
+/// parse (a run killed while writing it) is left out and, with `repair`, cut from the file;
+/// any other bad line is an error. A missing file has no records.
+///
+/// # Errors
+/// I/O errors, and a bad line other than the last.
+pub fn read_episodes(path: &Path, repair: bool) -> Result<Vec<EpisodeRecord>> {
+    let bytes = match fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(Error::io(path, e)),
+    };
+    let parsed = parse_episodes(&bytes).map_err(|(line, message)| Error::Record {
+        path: path.to_owned(),
+        line,
+        message,
+    })?;
+    if repair && parsed.good_len < bytes.len() {
+        let f = OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| Error::io(path, e))?;
+        f.set_len(parsed.good_len as u64)
+            .map_err(|e| Error::io(path, e))?;
+    }
+    Ok(parsed.records)
 }
 
 /// Appends finished episodes to `episodes.jsonl`, one `write` per line, so a killed run
@@ -231,7 +252,7 @@ pub fn read_experiment(dir: &Path) -> Result<Option<Value>> {
     match fs::read_to_string(&path) {
         Ok(text) => {
             let v: Value =
-                serde_json::from_str(&text).map_err(|source| Error::Json { path, source })?;
+                serde_json::from_str(&text).map_err(|cause| Error::Json { path, cause })?;
             Ok(Some(v.get("experiment").cloned().unwrap_or(Value::Null)))
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),

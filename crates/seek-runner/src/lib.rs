@@ -7,7 +7,7 @@
 //! - [`run`]: every episode in parallel (rayon), each with its own random streams, appended
 //!   to `episodes.jsonl` as it finishes; `--resume` and `--shard K/N`.
 //! - [`merge`]: joining shards; [`summary`]: means and 95% confidence intervals;
-//!   [`files`]: the run folder and its atomic writes.
+//!   [`files`]: the run folder and its atomic writes; [`lock`]: one writer per run folder.
 //! - [`trace`] and [`plot`]: one episode in full, and trajectories drawn over the field.
 //!
 //! # Example
@@ -46,6 +46,7 @@ pub mod config;
 mod error;
 mod experiment;
 pub mod files;
+pub mod lock;
 pub mod merge;
 pub mod plot;
 mod record;

@@ -218,6 +218,12 @@ fn run(args: RunArgs) -> Result<()> {
     let report = run_experiment(&experiment, &options, &mut bar);
     bar.bar.finish_and_clear();
     let report = report?;
+    if let Some(holder) = &report.stale_lock {
+        eprintln!(
+            "seek: note: {} was left locked by a run that did not finish ({holder}); this run took it over",
+            report.dir.display()
+        );
+    }
     let mut out = std::io::stdout().lock();
     if !args.quiet {
         writeln!(out, "{}", report.summary.to_markdown())?;

@@ -16,6 +16,7 @@ use serde_json::Value;
 
 use crate::experiment::Layout;
 use crate::files::{self, EPISODES, EXPERIMENT};
+use crate::lock::RunLock;
 use crate::record::EpisodeRecord;
 use crate::run::check_records;
 use crate::summary::Summary;
@@ -93,9 +94,9 @@ pub fn merge_runs(inputs: &[PathBuf], out: Option<&Path>, partial: bool) -> Resu
         }
     }
     let (_, resolved) = resolved.expect("at least one folder");
-    let layout = Layout::from_resolved(&resolved).map_err(|source| Error::Json {
+    let layout = Layout::from_resolved(&resolved).map_err(|cause| Error::Json {
         path: folders[0].join(EXPERIMENT),
-        source,
+        cause,
     })?;
     let mut done = HashMap::new();
     for f in &folders {
@@ -136,6 +137,7 @@ pub fn merge_runs(inputs: &[PathBuf], out: Option<&Path>, partial: bool) -> Resu
         None => Path::new("results").join(&layout.name),
     };
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    let _lock = RunLock::acquire(&dir, "seek merge")?;
     if let Some(stored) = files::read_experiment(&dir)? {
         files::check_same_experiment(&dir, &stored, &resolved)?;
     }

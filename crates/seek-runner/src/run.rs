@@ -18,6 +18,7 @@ use rayon::iter::{ParallelBridge, ParallelIterator};
 
 use crate::experiment::{Experiment, Job, Layout};
 use crate::files::{self, EPISODES, EpisodeLog};
+use crate::lock::RunLock;
 use crate::record::EpisodeRecord;
 use crate::summary::Summary;
 use crate::{Error, Result};
@@ -113,6 +114,9 @@ pub struct RunReport {
     pub ran: usize,
     /// The summary written.
     pub summary: Summary,
+    /// The holder's record of a lock left by a run that died holding the folder (killed,
+    /// say), which this run took over; `None` when the folder was free.
+    pub stale_lock: Option<String>,
 }
 
 /// The folder of a run: `out/<name>/`, or `out/<name>/shards/K-of-N/` for a shard.
@@ -184,11 +188,11 @@ pub fn run_job(experiment: &Experiment, job: Job) -> Result<EpisodeRecord> {
     let policy = &variant.policies[job.policy];
     let seeds = experiment.seeds(job);
     let result = seek_sim::run_episode(&variant.scenario, policy.policy.as_ref(), seeds).map_err(
-        |source| Error::Episode {
+        |cause| Error::Episode {
             scenario: variant.label.clone(),
             policy: policy.name.clone(),
             episode: job.episode,
-            source,
+            cause,
         },
     )?;
     Ok(EpisodeRecord::new(
@@ -214,6 +218,8 @@ pub fn run_experiment(
 ) -> Result<RunReport> {
     let dir = run_dir(&options.out, &experiment.name, options.shard);
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    // One writer per folder, from the first read to the last write.
+    let lock = RunLock::acquire(&dir, "seek run")?;
     let resolved = experiment.resolved();
     let layout = experiment.layout();
     let episodes_path = dir.join(EPISODES);
@@ -301,6 +307,7 @@ pub fn run_experiment(
         skipped,
         ran,
         summary,
+        stale_lock: lock.stale().map(str::to_owned),
     })
 }
 

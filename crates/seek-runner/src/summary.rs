@@ -1,7 +1,8 @@
 //! Per (scenario, policy) means and 95% confidence intervals, as CSV, JSON and Markdown.
 //!
 //! Means are over every episode of the row, failures included (a failed episode counts
-//! with the time it ran, about `max_time`). `_ci95` is the half-width of the 95% confidence
+//! with the time it ran: it stops at the first measurement or step that reaches `max_time`,
+//! so its `search_time` passes `max_time` by at most one measurement `dt` or one step). `_ci95` is the half-width of the 95% confidence
 //! interval of the mean, `t(0.975, n - 1) s / sqrt(n)` with `s` the sample standard
 //! deviation (Student t); it is empty for fewer than two episodes. Summaries leave out
 //! `wall_us`, so that they are a function of the configuration and the seed alone.
@@ -266,7 +267,7 @@ impl Summary {
         let _ = writeln!(out, "# {}\n", self.name);
         let _ = writeln!(
             out,
-            "Seed {}. Mean ± half-width of the 95% confidence interval of the mean (Student t), over every episode, failures included.\n",
+            "Seed {}. Mean ± half-width of the 95% confidence interval of the mean (Student t), over every episode, failures included (a failure counts with the time it ran, which passes max_time by at most one measurement or step).\n",
             self.seed
         );
         out.push_str("| scenario | policy | episodes | found | trajectory length | moves | measurements | search time (s) | final entropy (nats) |\n");

@@ -145,11 +145,11 @@ pub fn trace_episode(experiment: &Experiment, job: Job, snapshots: usize) -> Res
         seeds,
         &mut recorder,
     )
-    .map_err(|source| Error::Episode {
+    .map_err(|cause| Error::Episode {
         scenario: variant.label.clone(),
         policy: policy.name.clone(),
         episode: job.episode,
-        source,
+        cause,
     })?;
     let trace = recorder.trace;
     let measurements = trace

@@ -491,3 +491,153 @@ fn a_trace_replays_the_recorded_episode_and_plots() {
     let e = fails(seek().arg("plot").arg(&files[0]).args(["--color", "mauve"]));
     assert!(e.contains("mauve"), "{e}");
 }
+
+#[test]
+fn two_runs_on_one_folder_refuse_each_other_and_a_killed_holder_is_taken_over() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = SMALL
+        .replace("episodes = 6", "episodes = 5000")
+        .replace("grid = [15, 15]", "grid = [25, 25]");
+    let config = write(tmp.path(), "long.toml", &text);
+    let out = tmp.path().join("out");
+    let mut first = seek()
+        .arg("run")
+        .arg(&config)
+        .arg("--out")
+        .arg(&out)
+        .args(["--threads", "1", "--quiet"])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    // The first run holds the lock once it has written its name into the lock file.
+    let lock = out.join("small/.lock");
+    let started = Instant::now();
+    while !std::fs::read_to_string(&lock).is_ok_and(|t| t.contains("seek run, process")) {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the first run never took the lock"
+        );
+        assert!(first.try_wait().unwrap().is_none(), "the first run ended early");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let refused = fails(
+        seek()
+            .arg("run")
+            .arg(&config)
+            .arg("--out")
+            .arg(&out)
+            .args(["--resume", "--quiet"]),
+    );
+    assert!(
+        refused.contains("small is in use by seek run, process ")
+            && refused.contains(&first.id().to_string())
+            && refused.contains("use another --out"),
+        "{refused}"
+    );
+    // A merge into the same folder is refused as well.
+    let refused = fails(
+        seek()
+            .arg("merge")
+            .arg(out.join("small"))
+            .arg("--out")
+            .arg(&out)
+            .args(["--partial", "--quiet"]),
+    );
+    assert!(refused.contains("is in use by seek run"), "{refused}");
+    assert!(first.try_wait().unwrap().is_none(), "the first run goes on");
+    first.kill().unwrap(); // SIGKILL: the holder dies with the lock file in place
+    first.wait().unwrap();
+    assert!(std::fs::read_to_string(&lock).unwrap().contains("seek run, process"));
+    // The next run sees the lock is stale, says so, takes it and finishes the run.
+    let text = text.replace("episodes = 5000", "episodes = 2");
+    let config = write(tmp.path(), "long.toml", &text);
+    let _ = std::fs::remove_file(out.join("small/episodes.jsonl"));
+    let done = ok(seek()
+        .arg("run")
+        .arg(&config)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet"]));
+    let note = String::from_utf8_lossy(&done.stderr);
+    assert!(
+        note.contains("was left locked by a run that did not finish")
+            && note.contains(&format!("process {}", first.id())),
+        "{note}"
+    );
+    assert_eq!(records(&out.join("small/episodes.jsonl")).len(), 8);
+    assert_eq!(std::fs::read_to_string(&lock).unwrap(), "", "released cleanly");
+}
+
+#[test]
+fn io_errors_name_the_path_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let config = write(tmp.path(), "small.toml", SMALL);
+    let file = write(tmp.path(), "a-file", "");
+    let message = fails(
+        seek()
+            .arg("run")
+            .arg(&config)
+            .arg("--out")
+            .arg(file.join("below"))
+            .arg("--quiet"),
+    );
+    assert!(message.contains("a-file/below/small"), "{message}");
+    assert_eq!(
+        message.matches("os error").count(),
+        1,
+        "the cause is said once: {message}"
+    );
+    let missing = tmp.path().join("missing.toml");
+    let message = fails(seek().arg("check").arg(&missing));
+    assert!(message.contains("missing.toml"), "{message}");
+    assert_eq!(message.matches("os error").count(), 1, "{message}");
+}
+
+#[test]
+fn misuse_and_damaged_run_folders_are_refused_with_one_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let config = write(tmp.path(), "small.toml", SMALL);
+    // Command-line misuse: exit 2, one line.
+    for args in [
+        vec!["run"],
+        vec!["run", "x.toml", "--threads", "0"],
+        vec!["run", "x.toml", "--episodes", "many"],
+        vec!["frobnicate"],
+    ] {
+        let out = seek().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+    }
+    let out = tmp.path().join("out");
+    let run = |extra: &[&str]| {
+        let mut c = seek();
+        c.arg("run")
+            .arg(&config)
+            .arg("--out")
+            .arg(&out)
+            .args(["--quiet", "--episodes", "2"])
+            .args(extra);
+        c
+    };
+    ok(&mut run(&[]));
+    let log = out.join("small/episodes.jsonl");
+    let before = std::fs::read(&log).unwrap();
+    // Results already there: refused without --resume, and left as they were.
+    let e = fails(&mut run(&[]));
+    assert!(e.contains("already holds 8 episodes: pass --resume"), "{e}");
+    // Another configuration's results: refused, naming where they differ.
+    let e = fails(&mut run(&["--resume", "--seed", "12"]));
+    assert!(
+        e.contains("holds results of another configuration") && e.contains("seed"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read(&log).unwrap(), before);
+    // A damaged line that is not the last: refused, naming the file and the line.
+    let text = String::from_utf8(before.clone()).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines[2] = "{\"scenario\": garbage";
+    std::fs::write(&log, lines.join("\n") + "\n").unwrap();
+    let e = fails(&mut run(&["--resume"]));
+    assert!(e.contains("episodes.jsonl:3: not an episode record"), "{e}");
+}
