@@ -8,6 +8,7 @@
 //! cargo xtask figure1 [--check]               docs/results/figure1-*.{svg,png}
 //! cargo xtask isotropic [--check]             docs/results/isotropic-steps.{md,csv}
 //! cargo xtask reproduce [--check]             all three but the extended table
+//! cargo xtask fuzz [--time S] [--target T]... the libFuzzer targets of fuzz/, S seconds each
 //! ```
 //!
 //! The simulations run in the release build of the `seek` binary, which xtask builds first.
@@ -19,6 +20,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail, ensure};
 
+mod fuzz;
 mod isotropic;
 mod table1;
 
@@ -29,8 +31,7 @@ fn main() {
     }
 }
 
-const USAGE: &str =
-    "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> [--check]";
+const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> [--check] | fuzz [--time SECONDS] [--target NAME]...";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -38,6 +39,9 @@ fn run() -> Result<()> {
         bail!("{USAGE}")
     };
     let flags = &args[1..];
+    if task == "fuzz" {
+        return fuzz::fuzz(&Workspace::locate()?, flags);
+    }
     let check = flags.iter().any(|f| f == "--check");
     let extended = flags.iter().any(|f| f == "--extended");
     if let Some(bad) = flags
