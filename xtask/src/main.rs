@@ -8,6 +8,7 @@
 //! cargo xtask figure1 [--check]               docs/results/figure1-*.{svg,png}
 //! cargo xtask isotropic [--check]             docs/results/isotropic-steps.{md,csv}
 //! cargo xtask reproduce [--check]             all three but the extended table
+//! cargo xtask slurm-check                     docs/running-at-scale.md on a one-node Slurm
 //! ```
 //!
 //! The simulations run in the release build of the `seek` binary, which xtask builds first.
@@ -20,6 +21,8 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail, ensure};
 
 mod isotropic;
+#[cfg(unix)]
+mod slurm;
 mod table1;
 
 fn main() {
@@ -29,8 +32,7 @@ fn main() {
     }
 }
 
-const USAGE: &str =
-    "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> [--check]";
+const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> [--check]\n       cargo xtask slurm-check";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -38,6 +40,10 @@ fn run() -> Result<()> {
         bail!("{USAGE}")
     };
     let flags = &args[1..];
+    if task == "slurm-check" {
+        ensure!(flags.is_empty(), "slurm-check takes no flags; {USAGE}");
+        return slurm_check(&Workspace::locate()?);
+    }
     let check = flags.iter().any(|f| f == "--check");
     let extended = flags.iter().any(|f| f == "--extended");
     if let Some(bad) = flags
@@ -94,6 +100,21 @@ fn run() -> Result<()> {
     Ok(())
 }
 
+#[cfg(unix)]
+fn slurm_check(ws: &Workspace) -> Result<()> {
+    slurm::check(ws)
+}
+
+#[cfg(not(unix))]
+fn slurm_check(_: &Workspace) -> Result<()> {
+    ensure!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "the slurm check must run in CI, and needs Linux"
+    );
+    eprintln!("slurm check SKIPPED: the test cluster runs on Linux only");
+    Ok(())
+}
+
 /// The records of an `episodes.jsonl`, one JSON value per non-empty line.
 pub(crate) fn read_jsonl(path: &Path) -> Result<Vec<serde_json::Value>> {
     let text = fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
@@ -144,7 +165,8 @@ impl Workspace {
         Ok(dir)
     }
 
-    fn seek_binary(&self) -> Result<&Path> {
+    /// The release `seek` binary, built on first use.
+    pub(crate) fn seek_binary(&self) -> Result<&Path> {
         if self.seek.get().is_none() {
             let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
             eprintln!("building the release seek binary ...");

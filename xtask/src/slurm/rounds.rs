@@ -1,0 +1,363 @@
+//! The two rounds of the slurm check on a running [`Cluster`]: the doc's array and merge as
+//! written, then the same with one task requeued and another killed mid-run and rerun
+//! alone as the doc says. Each merged run must equal one `seek run` on every field but
+//! `wall_us`.
+
+use std::collections::BTreeMap;
+use std::ffi::OsString;
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail, ensure};
+use serde_json::Value;
+
+use super::cluster::{Cluster, output, wait_until};
+use super::route::{Route, Scale};
+
+/// Tasks of the array (the doc has sixteen).
+pub(crate) const TASKS: u32 = 4;
+
+/// The task the fault round requeues while it runs (`scontrol requeue`, as a preemption).
+const REQUEUED_TASK: u32 = 2;
+
+/// The task the fault round kills (SIGKILL to its `seek`) and reruns as the doc says.
+const KILLED_TASK: u32 = 3;
+
+/// How long any one wait of a round may take before the check fails.
+const TIMEOUT: Duration = Duration::from_secs(600);
+
+/// The files of a run folder that must be equal byte for byte; `episodes.jsonl` is
+/// compared apart, without `wall_us`.
+const SAME_BYTES: [&str; 4] = [
+    "experiment.json",
+    "summary.csv",
+    "summary.json",
+    "summary.md",
+];
+
+/// One submission of the route into its own folders.
+pub(crate) struct Round<'a> {
+    cluster: &'a Cluster,
+    route: Route,
+    /// Where the jobs are submitted from: `table1.sbatch`, `configs/`, `logs/`.
+    work: PathBuf,
+    /// The run's folder, `<results>/table1`.
+    run: PathBuf,
+    /// `PATH` with the `seek` binary's folder first.
+    path: OsString,
+}
+
+/// A task's episodes seen just before it was stopped.
+struct Stopped {
+    task: u32,
+    records: Vec<Value>,
+}
+
+impl<'a> Round<'a> {
+    /// Lays out `dir` for a round: the doc's script scaled to the test cluster, the
+    /// configuration under `configs/`, results under `shared/results/`.
+    pub(crate) fn new(
+        cluster: &'a Cluster,
+        route: &Route,
+        dir: &Path,
+        config: &str,
+        seek: &Path,
+    ) -> Result<Self> {
+        let work = dir.join("work");
+        let results = dir.join("shared").join("results");
+        fs::create_dir_all(work.join("configs"))?;
+        fs::create_dir_all(&results)?;
+        let results_text = results.to_str().context("a results path that is UTF-8")?;
+        let route = route.scaled(&Scale {
+            tasks: TASKS,
+            failed_task: KILLED_TASK,
+            results: results_text,
+        })?;
+        fs::write(work.join("configs").join("table1.toml"), config)?;
+        fs::write(work.join("table1.sbatch"), &route.script)?;
+        let bin = seek.parent().context("the seek binary's folder")?;
+        let path = std::env::join_paths(std::iter::once(bin.to_path_buf()).chain(
+            std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()),
+        ))?;
+        Ok(Self {
+            cluster,
+            route,
+            work,
+            run: results.join("table1"),
+            path,
+        })
+    }
+
+    /// The doc's array and merge, nothing else: the merge must equal `single`.
+    pub(crate) fn plain(&self, single: &Path) -> Result<()> {
+        let (array, merge) = self.shell(&self.route.submit, &[])?;
+        eprintln!("submitted array {array} and merge {merge}");
+        self.wait_completed(&merge)
+            .with_context(|| self.diagnostics())?;
+        for task in 1..=TASKS {
+            let state = self.field(&format!("{array}_{task}"), "JobState")?;
+            ensure!(state == "COMPLETED", "task {task} ended {state}");
+        }
+        same_run(single, &self.run)
+    }
+
+    /// The doc's array and merge with task [`REQUEUED_TASK`] requeued mid-run and task
+    /// [`KILLED_TASK`] killed mid-run, then rerun with the doc's rerun block: the merge
+    /// must equal `single`, and the episodes the stopped tasks had written must be kept,
+    /// not run again.
+    pub(crate) fn faults(&self, single: &Path, episodes: usize) -> Result<()> {
+        let (array, merge) = self.shell(&self.route.submit, &[])?;
+        eprintln!("submitted array {array} and merge {merge}");
+        let result = (|| {
+            let requeued = self.stop(&array, REQUEUED_TASK, episodes, |job| {
+                self.cluster.run("scontrol", &["requeue", job]).map(drop)
+            })?;
+            eprintln!(
+                "requeued task {REQUEUED_TASK} after {} episodes",
+                requeued.records.len()
+            );
+            let killed = self.stop(&array, KILLED_TASK, episodes, |job| self.kill_seek(job))?;
+            eprintln!(
+                "killed task {KILLED_TASK}'s seek after {} episodes",
+                killed.records.len()
+            );
+            let job = format!("{array}_{KILLED_TASK}");
+            wait_until(
+                &format!("task {KILLED_TASK} to fail"),
+                TIMEOUT,
+                || match self.field(&job, "JobState")?.as_str() {
+                    "FAILED" => Ok(true),
+                    "RUNNING" | "COMPLETING" => Ok(false),
+                    other => bail!("the killed task {KILLED_TASK} ended {other}, not FAILED"),
+                },
+            )?;
+            let (_, rerun_merge) =
+                self.shell(&self.route.rerun, &[("array", &array), ("merge", &merge)])?;
+            eprintln!("reran task {KILLED_TASK}; merge {rerun_merge}");
+            self.wait_completed(&rerun_merge)?;
+            let old = self.field(&merge, "JobState")?;
+            ensure!(
+                old == "CANCELLED",
+                "the first merge {merge} is {old}, not CANCELLED"
+            );
+            let restarts = self.field(&format!("{array}_{REQUEUED_TASK}"), "Restarts")?;
+            ensure!(
+                restarts == "1",
+                "the requeued task {REQUEUED_TASK} restarted {restarts} times, not once"
+            );
+            for stopped in [requeued, killed] {
+                self.kept(&stopped)?;
+            }
+            Ok(())
+        })();
+        result.with_context(|| self.diagnostics())?;
+        same_run(single, &self.run)
+    }
+
+    /// Waits until `task` of `array` runs and has written an episode, then calls `stop`
+    /// with its job id; returns the episodes seen just before.
+    fn stop(
+        &self,
+        array: &str,
+        task: u32,
+        episodes: usize,
+        stop: impl FnOnce(&str) -> Result<()>,
+    ) -> Result<Stopped> {
+        let job = format!("{array}_{task}");
+        let shard_episodes = (episodes - (task as usize - 1)).div_ceil(TASKS as usize);
+        let mut records = Vec::new();
+        wait_until(&format!("task {task} to write an episode"), TIMEOUT, || {
+            records = self.shard_records(task)?;
+            if records.is_empty() {
+                return Ok(false);
+            }
+            let state = self.field(&job, "JobState")?;
+            ensure!(
+                state == "RUNNING" && records.len() < shard_episodes,
+                "task {task} is {state} with {} of {shard_episodes} episodes before it \
+                     could be stopped; give the check more episodes",
+                records.len()
+            );
+            Ok(true)
+        })?;
+        stop(&job)?;
+        Ok(Stopped { task, records })
+    }
+
+    /// Sends SIGKILL to the `seek` process of job `job`, as a crash or the OOM killer would.
+    fn kill_seek(&self, job: &str) -> Result<()> {
+        // listpids takes the task's own job id, not ARRAY_TASK.
+        let id = self.field(job, "JobId")?;
+        let pids = self.cluster.run("scontrol", &["listpids", &id])?;
+        let seek: Vec<&str> = pids
+            .lines()
+            .skip(1)
+            .filter_map(|l| l.split_whitespace().next())
+            .filter(|pid| {
+                fs::read_to_string(format!("/proc/{pid}/comm")).is_ok_and(|c| c.trim() == "seek")
+            })
+            .collect();
+        let [pid] = seek.as_slice() else {
+            bail!(
+                "job {job} runs {} seek processes, not one:\n{pids}",
+                seek.len()
+            )
+        };
+        output(std::process::Command::new("kill").args(["-KILL", pid]))?;
+        Ok(())
+    }
+
+    /// Checks that the episodes a task had written before it was stopped are in its final
+    /// shard unchanged, `wall_us` included: `--resume` kept them instead of running them
+    /// again (a rerun episode would not take the same microseconds).
+    fn kept(&self, stopped: &Stopped) -> Result<()> {
+        let now: BTreeMap<String, Value> = self
+            .shard_records(stopped.task)?
+            .into_iter()
+            .map(|r| (episode_key(&r), r))
+            .collect();
+        for before in &stopped.records {
+            let found = now.get(&episode_key(before));
+            ensure!(
+                found == Some(before),
+                "task {}'s episode {} was not kept by --resume: before {before}, after {found:?}",
+                stopped.task,
+                episode_key(before)
+            );
+        }
+        Ok(())
+    }
+
+    /// The complete lines of shard `task`'s `episodes.jsonl` (none before it exists).
+    fn shard_records(&self, task: u32) -> Result<Vec<Value>> {
+        let path = self
+            .run
+            .join("shards")
+            .join(format!("{task}-of-{TASKS}"))
+            .join("episodes.jsonl");
+        let text = match fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+            Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+        };
+        // A line being written has no newline yet.
+        let complete = &text[..text.rfind('\n').map_or(0, |i| i + 1)];
+        complete
+            .lines()
+            .map(|l| serde_json::from_str(l).with_context(|| format!("{}: {l}", path.display())))
+            .collect()
+    }
+
+    /// Runs a block of the doc with bash in the submission folder (`seek` on `PATH`,
+    /// `vars` set) and returns the `array` and `merge` it leaves set.
+    fn shell(&self, block: &str, vars: &[(&str, &str)]) -> Result<(String, String)> {
+        let script =
+            format!("set -euo pipefail\n{block}printf '%s %s\\n' \"${{array}}\" \"${{merge}}\"\n");
+        let mut cmd = self.cluster.command("bash");
+        cmd.current_dir(&self.work)
+            .env("PATH", &self.path)
+            .envs(vars.iter().copied())
+            .arg("-c")
+            .arg(&script);
+        let out = output(&mut cmd).with_context(|| format!("running the doc's block:\n{block}"))?;
+        let ids: Vec<&str> = out.split_whitespace().collect();
+        let [array, merge] = ids.as_slice() else {
+            bail!("the doc's block left array and merge unset or printed more:\n{block}\n{out}")
+        };
+        Ok(((*array).to_owned(), (*merge).to_owned()))
+    }
+
+    /// Waits until the merge job `merge` has completed; fails if it ends otherwise or its
+    /// dependency can no longer be met.
+    fn wait_completed(&self, merge: &str) -> Result<()> {
+        wait_until(&format!("the merge job {merge}"), TIMEOUT, || {
+            match self.field(merge, "JobState")?.as_str() {
+                "COMPLETED" => Ok(true),
+                "PENDING" => {
+                    let reason = self.field(merge, "Reason")?;
+                    ensure!(
+                        reason != "DependencyNeverSatisfied",
+                        "the merge job {merge} can never start: a task it waits for failed"
+                    );
+                    Ok(false)
+                }
+                "RUNNING" | "CONFIGURING" | "COMPLETING" => Ok(false),
+                other => bail!("the merge job {merge} ended {other}"),
+            }
+        })
+    }
+
+    fn field(&self, job: &str, name: &str) -> Result<String> {
+        self.cluster.job_field(job, name)
+    }
+
+    /// The queue and the jobs' logs, to explain a failure.
+    fn diagnostics(&self) -> String {
+        let mut text = format!("round in {}\n{}", self.work.display(), self.cluster.queue());
+        let logs = fs::read_dir(self.work.join("logs"))
+            .into_iter()
+            .chain(fs::read_dir(&self.work))
+            .flatten()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|e| e == "out"));
+        for log in logs {
+            let body = fs::read_to_string(&log).unwrap_or_default();
+            let _ = write!(text, "\n--- {}\n{}", log.display(), body.trim_end());
+        }
+        text.push_str(&self.cluster.log_tails());
+        text
+    }
+}
+
+/// Which episode a record is: scenario, policy and index.
+fn episode_key(r: &Value) -> String {
+    format!("{}/{}/{}", r["scenario"], r["policy"], r["episode"])
+}
+
+/// Checks that the run in `merged` is the run in `single`: the configuration and the
+/// summaries byte for byte, the episodes in order on every field but `wall_us`.
+pub(crate) fn same_run(single: &Path, merged: &Path) -> Result<()> {
+    for name in SAME_BYTES {
+        let a = fs::read(single.join(name)).with_context(|| format!("single run's {name}"))?;
+        let b = fs::read(merged.join(name)).with_context(|| format!("merged run's {name}"))?;
+        ensure!(
+            a == b,
+            "{name} of the merged run {} differs from the single run's",
+            merged.display()
+        );
+    }
+    let a = episodes(&single.join("episodes.jsonl"))?;
+    let b = episodes(&merged.join("episodes.jsonl"))?;
+    ensure!(
+        a.len() == b.len(),
+        "the merged run has {} episodes, the single run {}",
+        b.len(),
+        a.len()
+    );
+    if let Some(i) = (0..a.len()).find(|&i| a[i] != b[i]) {
+        bail!(
+            "episode {} of the merged run differs from the single run's (wall_us aside):\n\
+             single {}\nmerged {}",
+            i + 1,
+            a[i],
+            b[i]
+        );
+    }
+    Ok(())
+}
+
+/// The episodes of `path` in file order, each without `wall_us`.
+fn episodes(path: &Path) -> Result<Vec<Value>> {
+    crate::read_jsonl(path)?
+        .into_iter()
+        .map(|mut r| {
+            r.as_object_mut()
+                .and_then(|o| o.remove("wall_us"))
+                .with_context(|| format!("{}: an episode without wall_us", path.display()))?;
+            Ok(r)
+        })
+        .collect()
+}
