@@ -94,8 +94,7 @@ impl<'a> Round<'a> {
     pub(crate) fn plain(&self, single: &Path) -> Result<()> {
         let (array, merge) = self.shell(&self.route.submit, &[])?;
         eprintln!("submitted array {array} and merge {merge}");
-        self.wait_completed(&merge)
-            .with_context(|| self.diagnostics())?;
+        self.explain(self.wait_completed(&merge))?;
         for task in 1..=TASKS {
             let state = self.field(&format!("{array}_{task}"), "JobState")?;
             ensure!(state == "COMPLETED", "task {task} ended {state}");
@@ -152,7 +151,7 @@ impl<'a> Round<'a> {
             }
             Ok(())
         })();
-        result.with_context(|| self.diagnostics())?;
+        self.explain(result)?;
         same_run(single, &self.run)
     }
 
@@ -291,6 +290,11 @@ impl<'a> Round<'a> {
 
     fn field(&self, job: &str, name: &str) -> Result<String> {
         self.cluster.job_field(job, name)
+    }
+
+    /// `result` with the queue and the logs after its error, if any.
+    fn explain<T>(&self, result: Result<T>) -> Result<T> {
+        result.map_err(|e| anyhow::anyhow!("{e:#}\n\n{}", self.diagnostics()))
     }
 
     /// The queue and the jobs' logs, to explain a failure.
