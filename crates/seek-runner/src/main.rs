@@ -49,7 +49,7 @@ enum Command {
 struct RunArgs {
     /// The configuration (TOML).
     config: PathBuf,
-    /// Write results under DIR/<name>/.
+    /// Write results under DIR/NAME/.
     #[arg(long, value_name = "DIR", default_value = "results")]
     out: PathBuf,
     /// Episodes per (scenario, policy), instead of the configuration's.
@@ -64,7 +64,7 @@ struct RunArgs {
     /// Continue the run in the output folder, skipping the episodes it has.
     #[arg(long)]
     resume: bool,
-    /// Run part K of N (1 <= K <= N) into DIR/<name>/shards/K-of-N/; join with `seek merge`.
+    /// Run part K of N (1 <= K <= N) into DIR/NAME/shards/K-of-N/; join with `seek merge`.
     #[arg(long, value_name = "K/N")]
     shard: Option<String>,
     /// No progress bar and no summary table: only where the results are.
@@ -74,11 +74,11 @@ struct RunArgs {
 
 #[derive(Debug, Args)]
 struct MergeArgs {
-    /// Run folders (DIR/<name>/, whose shards/* are taken) or shard folders.
+    /// Run folders (DIR/NAME/, whose shards/* are taken) or shard folders.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
-    /// Write under DIR/<name>/ (default: the first input if it is a run folder with
-    /// shards, else results/<name>/).
+    /// Write under DIR/NAME/ (default: the first input if it is a run folder with
+    /// shards, else results/NAME/).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Merge even if some episodes are missing.
@@ -109,7 +109,7 @@ struct TraceArgs {
     #[arg(long, value_name = "S")]
     seed: Option<u64>,
     /// The JSON file to write ("-": standard output); default
-    /// results/<name>/traces/<scenario>.<policy>.<episode>.json.
+    /// results/NAME/traces/SCENARIO.POLICY.EPISODE.json.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
 }
