@@ -64,7 +64,7 @@
 use std::cell::OnceCell;
 
 use pulp::{Simd, WithSimd};
-use seek_bayes::kernels::{Engine, LANES};
+use seek_bayes::internal::{Engine, LANES};
 use seek_bayes::{GridRows, OUTCOME_TAIL, ObservationModel, Posterior, Result};
 use seek_core::Cell;
 

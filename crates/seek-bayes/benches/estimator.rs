@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
 use pulp::{Simd, WithSimd};
-use seek_bayes::kernels::Engine;
+use seek_bayes::internal::Engine;
 use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Grid};
 use seek_field::{PlumeParams, PoissonSensor};

@@ -227,7 +227,7 @@ impl WithSimd for ScaleInPlace<'_> {
 /// the summation order depends only on the length).
 #[must_use]
 #[inline]
-pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let mut acc = [0.0_f64; 8];
@@ -251,7 +251,7 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// `out_i = a_i b_i`, returning `sum out_i` (eight accumulators, as [`dot`]).
 #[inline]
-pub fn mul_into_sum(a: &[f64], b: &[f64], out: &mut [f64]) -> f64 {
+pub(crate) fn mul_into_sum(a: &[f64], b: &[f64], out: &mut [f64]) -> f64 {
     let n = a.len().min(b.len()).min(out.len());
     let (a, b, out) = (&a[..n], &b[..n], &mut out[..n]);
     // Four pairs of lanes, each pair one SSE2 register: the products are stored and summed
@@ -288,7 +288,7 @@ pub fn mul_into_sum(a: &[f64], b: &[f64], out: &mut [f64]) -> f64 {
 /// to zero: subnormal numbers are exact to few digits and make every later multiplication
 /// on them a hundred times slower on common CPUs.
 #[inline]
-pub fn scale_into(src: &[f64], s: f64, dst: &mut [f64]) {
+pub(crate) fn scale_into(src: &[f64], s: f64, dst: &mut [f64]) {
     for (d, &v) in dst.iter_mut().zip(src) {
         let x = v * s;
         *d = if x < f64::MIN_POSITIVE { 0.0 } else { x };
@@ -298,7 +298,7 @@ pub fn scale_into(src: &[f64], s: f64, dst: &mut [f64]) {
 /// `v_i *= s` in place, flushing results below the smallest normal double to zero as
 /// [`scale_into`] does.
 #[inline]
-pub fn scale_in_place(v: &mut [f64], s: f64) {
+pub(crate) fn scale_in_place(v: &mut [f64], s: f64) {
     for d in v.iter_mut() {
         let x = *d * s;
         *d = if x < f64::MIN_POSITIVE { 0.0 } else { x };

@@ -36,7 +36,7 @@
 mod error;
 mod expected_rate;
 mod fft;
-pub mod kernels;
+mod kernels;
 mod map;
 mod model;
 mod posterior;
@@ -47,3 +47,12 @@ pub use map::GridMap;
 pub use model::{OUTCOME_TAIL, ObservationModel};
 pub use posterior::Posterior;
 pub use table::{GridRows, OffsetTable};
+
+/// Not part of the public API and not covered by the version policy: the SIMD engine that
+/// the estimator shares with `seek-baselines`' lookahead and with this crate's benches, so
+/// that both run the same instruction set and summation order. Its signatures name `pulp`
+/// types; it may change in any release. Hidden from the documentation.
+#[doc(hidden)]
+pub mod internal {
+    pub use crate::kernels::{Engine, LANES};
+}
