@@ -32,6 +32,15 @@
 //! shortest-path step in move order. OTTO orders its moves `-x, +x, -y, +y`: in a symmetric
 //! situation it goes west where these go east, a mirror image with the same statistics.
 //!
+//! # Where it sits
+//! Below: [`seek-policy`](seek_policy) (the [`Policy`](seek_policy::Policy) trait),
+//! [`seek-bayes`](seek_bayes) (posterior, likelihood tables), [`seek-field`](seek_field) and
+//! [`seek-core`](seek_core). Above: [`seek-runner`](https://docs.rs/seek-runner), which
+//! registers every kind below; [`seek-sim`](https://docs.rs/seek-sim) runs them in episodes.
+//! Beside it: the BLMPC planner of [`seek-plan`](https://docs.rs/seek-plan).
+//!
+//! No optional Cargo features.
+//!
 //! # Example
 //! ```
 //! use std::sync::Arc;
@@ -100,3 +109,8 @@ pub use random_walk::{RandomWalk, RandomWalkParams};
 pub use space_aware::{SpaceAwareInfotaxis, SpaceAwareInfotaxisParams, space_aware_value};
 pub use spec::{BaselineParams, KINDS};
 pub use thompson::{Thompson, ThompsonParams};
+
+// The README's example runs with the doc tests, so the registry page cannot drift.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

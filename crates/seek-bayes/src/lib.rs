@@ -11,26 +11,41 @@
 //!   the expected-rate map `T(x) = sum_theta pi(theta) R_theta(x)` (FFT convolution for a
 //!   translation-invariant field, direct sum otherwise).
 //!
+//! # Where it sits
+//! Below: [`seek-field`](seek_field) (the [`Field`](seek_field::Field) and
+//! [`Sensor`](seek_field::Sensor) it is built on) and [`seek-core`](seek_core) (grid and
+//! cells). Above: [`seek-policy`](https://docs.rs/seek-policy) (the state a policy sees holds
+//! this posterior), then the planner [`seek-plan`](https://docs.rs/seek-plan), the baselines
+//! [`seek-baselines`](https://docs.rs/seek-baselines), the simulator
+//! [`seek-sim`](https://docs.rs/seek-sim) and the runner
+//! [`seek-runner`](https://docs.rs/seek-runner).
+//!
+//! No optional Cargo features.
+//!
 //! # Example
 //! ```
 //! use std::sync::Arc;
+//!
 //! use seek_bayes::{ObservationModel, Posterior};
 //! use seek_core::{Cell, Grid};
 //! use seek_field::{PlumeParams, PoissonSensor};
 //!
-//! let grid = Grid::new(31, 31)?;
-//! let model = ObservationModel::new(
-//!     grid,
-//!     Arc::new(PlumeParams::default().validate()?),
-//!     Arc::new(PoissonSensor::new(5.0)?),
-//! )?;
-//! let mut pi = Posterior::uniform(grid);
-//! let h0 = pi.entropy();
-//! pi.update(&model, Cell::new(3, 4), 2)?; // two hits at (3, 4): eq. (9)
-//! assert!(pi.entropy() < h0);
-//! let t = pi.expected_rate_map(&model)?; // terminal reward map of problem (11)
-//! assert!(t.get(Cell::new(3, 4)) > t.get(Cell::new(30, 30)));
-//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! fn main() -> Result<(), Box<dyn std::error::Error>> {
+//!     let grid = Grid::new(31, 31)?;
+//!     let model = ObservationModel::new(
+//!         grid,
+//!         Arc::new(PlumeParams::default().validate()?),
+//!         Arc::new(PoissonSensor::new(5.0)?),
+//!     )?;
+//!     let mut pi = Posterior::uniform(grid);
+//!     let h0 = pi.entropy();
+//!     pi.update(&model, Cell::new(3, 4), 2)?; // two hits at (3, 4): eq. (9)
+//!     assert!(pi.entropy() < h0);
+//!     let t = pi.expected_rate_map(&model)?; // terminal reward map of problem (11)
+//!     assert!(t.get(Cell::new(3, 4)) > t.get(Cell::new(30, 30)));
+//!     println!("entropy {h0:.3} -> {:.3} nats", pi.entropy());
+//!     Ok(())
+//! }
 //! ```
 
 mod error;
@@ -56,3 +71,8 @@ pub use table::{GridRows, OffsetTable};
 pub mod internal {
     pub use crate::kernels::{Engine, LANES};
 }
+
+// The README's example runs with the doc tests, so the registry page cannot drift.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -7,6 +7,16 @@
 //! Everything above this crate (fields, the estimator, planners, the simulator) speaks in
 //! these types.
 //!
+//! # Where it sits
+//! Below: nothing of `seek`. Above: [`seek-field`](https://docs.rs/seek-field) (fields and
+//! sensors on this grid), and through it every other crate:
+//! [`seek-bayes`](https://docs.rs/seek-bayes), [`seek-policy`](https://docs.rs/seek-policy),
+//! [`seek-plan`](https://docs.rs/seek-plan),
+//! [`seek-baselines`](https://docs.rs/seek-baselines), [`seek-sim`](https://docs.rs/seek-sim),
+//! [`seek-runner`](https://docs.rs/seek-runner).
+//!
+//! No optional Cargo features.
+//!
 //! # Example
 //! ```
 //! use seek_core::{Cell, Connectivity, Grid, Motion};
@@ -27,3 +37,8 @@ pub use error::{Error, Result};
 pub use grid::{Cell, Grid};
 pub use motion::{Connectivity, Motion, Move};
 pub use visits::VisitCounts;
+
+// The README's example runs with the doc tests, so the registry page cannot drift.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

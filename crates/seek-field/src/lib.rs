@@ -18,6 +18,15 @@
 //! Parameters deserialise into plain structs ([`PlumeParams`], ...) and one `validate()`
 //! turns them into the checked model, with errors that name the parameter and its value.
 //!
+//! # Where it sits
+//! Below: [`seek-core`](seek_core) (grid and cells). Above:
+//! [`seek-bayes`](https://docs.rs/seek-bayes), the estimator that reads these models; then
+//! [`seek-policy`](https://docs.rs/seek-policy), [`seek-plan`](https://docs.rs/seek-plan),
+//! [`seek-baselines`](https://docs.rs/seek-baselines), [`seek-sim`](https://docs.rs/seek-sim)
+//! and [`seek-runner`](https://docs.rs/seek-runner).
+//!
+//! No optional Cargo features.
+//!
 //! # Example
 //! ```
 //! use seek_core::Cell;
@@ -48,3 +57,8 @@ pub use plume::{Plume, PlumeParams};
 pub use poisson::{ln_factorial, poisson_log_pmf, poisson_tail_log};
 pub use sensor::{BinarySensor, PoissonSensor, Sensor, TruncatedSensor};
 pub use spec::{FieldSpec, SensorSpec};
+
+// The README's example runs with the doc tests, so the registry page cannot drift.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -19,6 +19,15 @@
 //! Parameters come from a configuration as [`BlmpcParams`] and are checked once by
 //! [`BlmpcParams::validate`].
 //!
+//! # Where it sits
+//! Below: [`seek-policy`](seek_policy) (the [`Policy`](seek_policy::Policy) trait it
+//! implements), [`seek-bayes`](seek_bayes) (posterior, expected-rate map) and
+//! [`seek-core`](seek_core). Above: [`seek-runner`](https://docs.rs/seek-runner), which
+//! registers it as `kind = "blmpc"`; [`seek-sim`](https://docs.rs/seek-sim) runs it in
+//! episodes. Beside it: the baselines of [`seek-baselines`](https://docs.rs/seek-baselines).
+//!
+//! No optional Cargo features.
+//!
 //! # Example: BLMPC in your own simulation loop
 //! ```
 //! use std::sync::Arc;
@@ -100,3 +109,8 @@ pub use reward::{
     Decision, DetectionReward, InformationReward, RewardTables, RewardTerm, TerminalReward,
 };
 pub use solver::{BranchAndBound, Exhaustive, Solution, Solver};
+
+// The README's example runs with the doc tests, so the registry page cannot drift.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -6,6 +6,16 @@
 //! measurement. The BLMPC planner, the baselines and any user policy implement it; the
 //! simulator owns the loop (measure, update, plan, move).
 //!
+//! # Where it sits
+//! Below: [`seek-bayes`](seek_bayes) (the posterior and observation model in the state) and
+//! [`seek-core`](seek_core) (cells, moves, visits). Above: the policies,
+//! [`seek-plan`](https://docs.rs/seek-plan) (BLMPC) and
+//! [`seek-baselines`](https://docs.rs/seek-baselines); the simulator
+//! [`seek-sim`](https://docs.rs/seek-sim) that runs any of them; the runner
+//! [`seek-runner`](https://docs.rs/seek-runner).
+//!
+//! No optional Cargo features.
+//!
 //! # Example: a policy of your own
 //! ```
 //! use seek_policy::{Plan, Policy, Result, SearchState};
@@ -62,3 +72,8 @@ impl<P: Policy + ?Sized> Policy for std::sync::Arc<P> {
         (**self).plan(state, rng)
     }
 }
+
+// The README's example runs with the doc tests, so the registry page cannot drift.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

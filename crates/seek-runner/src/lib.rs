@@ -10,6 +10,15 @@
 //!   [`files`]: the run folder and its atomic writes.
 //! - [`trace`] and [`plot`]: one episode in full, and trajectories drawn over the field.
 //!
+//! # Where it sits
+//! Below: every other crate of `seek`: the policies of [`seek-plan`](seek_plan) and
+//! [`seek-baselines`](seek_baselines), the simulator [`seek-sim`](seek_sim),
+//! [`seek-policy`](seek_policy), [`seek-bayes`](seek_bayes), [`seek-field`](seek_field) and
+//! [`seek-core`](seek_core). Above: nothing of `seek`; your own binary, if you register policy
+//! kinds of your own and run the same command line.
+//!
+//! No optional Cargo features.
+//!
 //! # Example
 //! ```
 //! use seek_runner::{Overrides, Registry, parse_experiment};
@@ -63,3 +72,8 @@ pub use registry::Registry;
 pub use run::{Progress, RunOptions, RunReport, Shard, run_experiment};
 pub use summary::Summary;
 pub use trace::{TraceFile, trace_episode};
+
+// The README's example runs with the doc tests, so the registry page cannot drift.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

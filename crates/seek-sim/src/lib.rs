@@ -17,6 +17,15 @@
 //! of a scenario, so policies face the same sources), a sensor stream and a policy stream,
 //! all ChaCha8, so results do not depend on threads or on the order episodes run in.
 //!
+//! # Where it sits
+//! Below: [`seek-policy`](seek_policy) (the policies it runs), [`seek-bayes`](seek_bayes),
+//! [`seek-field`](seek_field) and [`seek-core`](seek_core). Above:
+//! [`seek-runner`](https://docs.rs/seek-runner), which runs many episodes from a TOML
+//! configuration. Policies to run: [`seek-plan`](https://docs.rs/seek-plan) and
+//! [`seek-baselines`](https://docs.rs/seek-baselines).
+//!
+//! No optional Cargo features.
+//!
 //! # Example
 //! ```
 //! use std::sync::Arc;
@@ -65,3 +74,8 @@ pub use initial::positive_first_hit_distribution;
 pub use scenario::{InitialMeasurement, Placement, Scenario, ScenarioBuilder, SourcePlacement};
 pub use seeds::{EpisodeSeeds, stream_seed};
 pub use trace::{Trace, TraceEvent, TraceRecorder};
+
+// The README's example runs with the doc tests, so the registry page cannot drift.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
