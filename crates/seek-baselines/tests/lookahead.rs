@@ -458,3 +458,33 @@ fn a_candidate_holding_almost_all_the_belief_keeps_its_rest_exact() {
     assert!(pi.prob(cell) > 1.0 - 1e-7 && pi.prob(cell) < 1.0);
     check_every_cell(&m, &pi, 1.0, "8x1 Poisson, a near-certain candidate");
 }
+
+/// The case of a run at ten times the case count (8 x 1, truncated counts, detection 1):
+/// the candidate (2, 0) holds all but 1.1e-6 of the belief, and the complement rule took the
+/// last outcome's weight as `sum pi - pi(x')` less the other outcomes' weights, where that
+/// difference of two numbers near one keeps only about ten digits of the rest: the weight was
+/// 3.2e-8 off relative, which entrotaxis' predictive, normalised by the rest, showed as 3.9e-10
+/// in the objective. The objective itself is well conditioned (a relative change `eta` of every
+/// `pi` moves it by at most about `2 eta (H + 1)`), so the tolerance stays and the rest is
+/// summed there instead.
+#[test]
+fn the_complement_rule_keeps_the_rest_exact_under_a_near_certain_candidate() {
+    let m = model(8, 1, windy_plume(), SensorKind::Truncated);
+    let pi = measured_posterior(&m, 7_170_530_737_150_402_961, 6);
+    let cell = seek_core::Cell::new(2, 0);
+    assert!(pi.prob(cell) > 1.0 - 2e-6 && pi.prob(cell) < 1.0 - 1e-6);
+    check_every_cell(&m, &pi, 1.0, "8x1 truncated, a near-certain candidate");
+    // Every outcome's weight to the brute force's within 1e-12 relative (the brute force
+    // renormalises, so weights are compared relative to their sum).
+    let look = Lookahead::new(&m, &pi, 1.0).unwrap();
+    let f = look.predictive(cell).unwrap();
+    let terms = brute_force_terms(&m, &pi, cell, 1.0);
+    let (got, want): (f64, f64) = (
+        f.outcomes.iter().map(|o| o.weight).sum(),
+        terms.iter().map(|t| t.weight).sum(),
+    );
+    for (o, t) in f.outcomes.iter().zip(&terms) {
+        let rel = (o.weight / got - t.weight / want).abs() / (t.weight / want);
+        assert!(rel < 1e-12, "outcome {}: relative error {rel:e}", o.z);
+    }
+}

@@ -39,8 +39,9 @@
 //!   `L d` from a third cached table ([`ObservationModel::distance_terms`]): `L` and `d`
 //!   depend on `theta - x'` only, so their product is tabulated once per outcome.
 //! - For a categorical sensor (truncated, binary) `sum_z L = 1` for every source, so the last
-//!   outcome's `S0`, `S1`, `S3` are the totals less the other outcomes' (an absolute error of
-//!   about `1e-16`, which that outcome's small weight then multiplies) and only its `S2` takes
+//!   outcome's `S0`, `S1`, `S3` are the totals less the other outcomes' (an error of about
+//!   `1e-16` of the rest of the belief, whose total is summed rather than taken as
+//!   `sum pi - pi(x')` where the candidate holds most of the belief) and only its `S2` takes
 //!   a pass; entrotaxis needs no pass for it at all.
 //! - The sums are fused into one pass over the grid per outcome and group of four candidates,
 //!   candidate by candidate along each row (the row and the overlapping table windows of

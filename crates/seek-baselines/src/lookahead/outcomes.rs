@@ -68,6 +68,9 @@ pub(super) struct Run {
     pub(super) keep: f64,
     /// `1 - p_end`.
     pub(super) mass: f64,
+    /// `sum pi` over every cell but the candidate, summed where the candidate holds more
+    /// than half of the belief (`None` elsewhere: `sum pi - pi(x')` keeps its digits there).
+    pub(super) rest: Option<f64>,
     /// Mass of the outcomes not yet enumerated.
     pub(super) left: f64,
     pub(super) outcomes: Vec<Outcome>,
@@ -85,8 +88,8 @@ impl Lookahead<'_> {
     ///
     /// For a categorical sensor the likelihoods of the outcomes sum to one for every source,
     /// so the last outcome's `S0`, `S1` and `S3` are the totals less the other outcomes'
-    /// (cancellation there costs absolute accuracy only, about `1e-16`, which its weight then
-    /// multiplies), and only its `S2` takes a pass.
+    /// (cancellation there costs about `1e-16` of the rest of the belief, whose total is
+    /// summed where the candidate holds most of it), and only its `S2` takes a pass.
     pub(super) fn run<const NC: usize, const VECS: usize, const S2: bool, const FULL: bool>(
         &self,
         cells: &[Cell],
@@ -110,15 +113,17 @@ impl Lookahead<'_> {
                 // left after not finding the source is `1 - p_end`, with no pass to re-sum
                 // it; but where the candidate holds most of the belief, that difference
                 // would keep few correct digits of the rest, so the rest is summed.
-                let mass = if p_cell > 0.5 {
-                    self.mass_except(cands[i]) + p_cell * (1.0 - self.detection)
+                let (mass, rest) = if p_cell > 0.5 {
+                    let rest = self.mass_except(cands[i]);
+                    (rest + p_cell * (1.0 - self.detection), Some(rest))
                 } else {
-                    (1.0 - p_end).max(0.0)
+                    ((1.0 - p_end).max(0.0), None)
                 };
                 Run {
                     p_end,
                     keep: p_cell * (1.0 - self.detection),
                     mass,
+                    rest,
                     left: mass,
                     outcomes: Vec::new(),
                 }
@@ -201,8 +206,16 @@ impl Lookahead<'_> {
                         } else {
                             (0.0, 0.0)
                         };
+                        // The rest of the belief, less the other outcomes' weights. Where
+                        // the candidate holds most of the belief, `sum pi - pi(x')` is a
+                        // difference of two numbers near one (about 1e-16 absolute), which
+                        // entrotaxis' predictive, normalised by that small rest, would
+                        // magnify (3.9e-10 in its objective once): the summed rest instead.
+                        let rest = state[i]
+                            .rest
+                            .unwrap_or_else(|| mass - self.posterior.prob(c));
                         Sums {
-                            s0: ((mass - self.posterior.prob(c)) - others(|s| s.s0)).max(0.0),
+                            s0: (rest - others(|s| s.s0)).max(0.0),
                             s1,
                             s2: s2[i].s2,
                             s3: s3.max(0.0),
