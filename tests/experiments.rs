@@ -129,7 +129,7 @@ fn results_depend_on_the_seed_alone() {
 #[test]
 fn every_policy_kind_runs_and_names_its_bad_parameters() {
     let registry = Registry::standard();
-    let kinds: Vec<&str> = registry.kinds().collect();
+    let kinds: Vec<&str> = registry.policies.names().collect();
     assert_eq!(
         kinds,
         [

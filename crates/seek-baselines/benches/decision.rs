@@ -109,21 +109,20 @@ fn decision(c: &mut Criterion) {
         let mut group = c.benchmark_group(format!("decision/{name}"));
         for case in &cases {
             let visits = VisitCounts::new(case.model.grid());
-            let state = SearchState {
-                model: &case.model,
-                motion: case.motion,
-                posterior: &case.posterior,
-                robot: case.robot,
-                visits: &visits,
-                detection: 1.0,
-                costs: Costs {
-                    move_time: 1.0,
-                    measurement_time: case.model.sensor().dt(),
-                },
-                budget_left: None,
-                steps_taken: 5,
-                measurements_taken: 6,
-            };
+            let state = SearchState::new(
+                &case.model,
+                case.motion,
+                &case.posterior,
+                case.robot,
+                &visits,
+            )
+            .expect("the case's pieces share one grid")
+            .with_costs(Costs {
+                move_time: 1.0,
+                measurement_time: case.model.sensor().dt(),
+            })
+            .with_steps_taken(5)
+            .with_measurements_taken(6);
             // Build the likelihood tables the decision reads (cached by the model, as in an
             // episode after its first step).
             let mut rng = Pcg64Mcg::seed_from_u64(1);

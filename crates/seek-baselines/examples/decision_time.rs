@@ -81,21 +81,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
             let visits = VisitCounts::new(grid);
-            let state = SearchState {
-                model: &model,
-                motion: Motion::new(Connectivity::Four, false),
-                posterior: &pi,
-                robot,
-                visits: &visits,
-                detection: 1.0,
-                costs: Costs {
+            let motion = Motion::new(Connectivity::Four, false);
+            let state = SearchState::new(&model, motion, &pi, robot, &visits)?
+                .with_costs(Costs {
                     move_time: 1.0,
                     measurement_time: 1.0,
-                },
-                budget_left: None,
-                steps_taken: 0,
-                measurements_taken: 1,
-            };
+                })
+                .with_measurements_taken(1);
             let mut rng = Pcg64Mcg::seed_from_u64(1);
             for (pname, policy) in &policies {
                 policy.plan(&state, &mut rng)?; // builds the model's tables

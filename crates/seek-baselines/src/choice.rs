@@ -20,10 +20,8 @@
 //! The tolerance is relative so that floating-point noise in mirror-symmetric situations
 //! (about `1e-16` of the scores) never decides; the default is [`DEFAULT_TIE_TOLERANCE`].
 
-use seek_core::Cell;
+use seek_core::{Cell, ParamError};
 use seek_policy::{Plan, PlanInfo, SearchState};
-
-use crate::error::{Error, Result};
 
 /// The default relative tie tolerance, `1e-12`.
 pub const DEFAULT_TIE_TOLERANCE: f64 = 1e-12;
@@ -36,15 +34,15 @@ const CERTAIN_END: f64 = 1.0 - 1e-10;
 const MAX_TIE_TOLERANCE: f64 = 1e-3;
 
 /// Checks a `tie_tolerance` parameter: finite and in `[0, 1e-3]`.
-pub(crate) fn check_tie_tolerance(value: f64) -> Result<f64> {
+pub(crate) fn check_tie_tolerance(value: f64) -> Result<f64, ParamError> {
     if (0.0..=MAX_TIE_TOLERANCE).contains(&value) {
         Ok(value)
     } else {
-        Err(Error::Parameter {
-            name: "tie_tolerance",
+        Err(ParamError::new(
+            "tie_tolerance",
             value,
-            expected: "must be in [0, 1e-3]",
-        })
+            "must be in [0, 1e-3]",
+        ))
     }
 }
 

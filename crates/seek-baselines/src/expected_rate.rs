@@ -3,9 +3,9 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use seek_core::ParamError;
 use seek_policy::{Plan, Policy, SearchState};
 
-use crate::Result;
 use crate::choice::{DEFAULT_TIE_TOLERANCE, best_step, check_tie_tolerance};
 
 /// Parameters of [`ExpectedRate`] (`kind = "expected-rate"`).
@@ -30,7 +30,7 @@ impl ExpectedRateParams {
     ///
     /// # Errors
     /// A tie tolerance outside `[0, 1e-3]`.
-    pub fn validate(self) -> Result<ExpectedRate> {
+    pub fn validate(self) -> Result<ExpectedRate, ParamError> {
         Ok(ExpectedRate {
             tie_tolerance: check_tie_tolerance(self.tie_tolerance)?,
         })

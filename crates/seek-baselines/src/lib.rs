@@ -2,8 +2,9 @@
 //!
 //! Every baseline implements [`seek_policy::Policy`], measures after every step (each plan is
 //! one step) and depends on no planner. Each has a parameter struct that deserialises from a
-//! `[policies.NAME]` table (with `kind` stripped, or through [`BaselineParams`]) and
-//! `validate()`s into the policy.
+//! `[policies.NAME]` table (with `kind` stripped) and `validate()`s into the policy, or
+//! returns a [`ParamError`](seek_core::ParamError) naming the key; the runner's registry
+//! maps each `kind` below to its parameters.
 //!
 //! | `kind` | policy | moves to the successor `x'` that |
 //! |---|---|---|
@@ -54,18 +55,10 @@
 //! pi.update(&model, start, 1)?; // one hit at the start
 //! let mut visits = VisitCounts::new(grid);
 //! visits.visit(start);
-//! let state = SearchState {
-//!     model: &model,
-//!     motion: Motion::new(Connectivity::Four, false),
-//!     posterior: &pi,
-//!     robot: start,
-//!     visits: &visits,
-//!     detection: 1.0,
-//!     costs: Costs { move_time: 1.0, measurement_time: 1.0 },
-//!     budget_left: None,
-//!     steps_taken: 0,
-//!     measurements_taken: 1,
-//! };
+//! let motion = Motion::new(Connectivity::Four, false);
+//! let state = SearchState::new(&model, motion, &pi, start, &visits)?
+//!     .with_costs(Costs { move_time: 1.0, measurement_time: 1.0 })
+//!     .with_measurements_taken(1);
 //! let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
 //! for policy in [
 //!     Box::new(InfotaxisParams::default().validate()?) as Box<dyn Policy>,
@@ -87,7 +80,6 @@ mod infotaxis;
 mod lookahead;
 mod random_walk;
 mod space_aware;
-mod spec;
 mod thompson;
 
 pub use choice::DEFAULT_TIE_TOLERANCE;
@@ -98,5 +90,4 @@ pub use infotaxis::{Infotaxis, InfotaxisParams};
 pub use lookahead::{Forecast, Lookahead, OutcomeForecast};
 pub use random_walk::{RandomWalk, RandomWalkParams};
 pub use space_aware::{SpaceAwareInfotaxis, SpaceAwareInfotaxisParams, space_aware_value};
-pub use spec::{BaselineParams, KINDS};
 pub use thompson::{Thompson, ThompsonParams};

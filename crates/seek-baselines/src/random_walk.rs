@@ -3,9 +3,9 @@
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
+use seek_core::ParamError;
 use seek_policy::{Plan, Policy, SearchState};
 
-use crate::Result;
 use crate::choice::one_step;
 
 /// Parameters of [`RandomWalk`] (`kind = "random-walk"`); there are none.
@@ -18,7 +18,7 @@ impl RandomWalkParams {
     ///
     /// # Errors
     /// None; the signature is that of every baseline's parameters.
-    pub fn validate(self) -> Result<RandomWalk> {
+    pub fn validate(self) -> Result<RandomWalk, ParamError> {
         Ok(RandomWalk)
     }
 }

@@ -3,10 +3,11 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use seek_core::ParamError;
 use seek_policy::{Plan, Policy, SearchState};
 
+use crate::Lookahead;
 use crate::choice::{DEFAULT_TIE_TOLERANCE, best_step, check_tie_tolerance};
-use crate::{Lookahead, Result};
 
 /// Parameters of [`SpaceAwareInfotaxis`] (`kind = "space-aware-infotaxis"`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -30,7 +31,7 @@ impl SpaceAwareInfotaxisParams {
     ///
     /// # Errors
     /// A tie tolerance outside `[0, 1e-3]`.
-    pub fn validate(self) -> Result<SpaceAwareInfotaxis> {
+    pub fn validate(self) -> Result<SpaceAwareInfotaxis, ParamError> {
         Ok(SpaceAwareInfotaxis {
             tie_tolerance: check_tie_tolerance(self.tie_tolerance)?,
         })

@@ -3,9 +3,9 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use seek_core::ParamError;
 use seek_policy::{Plan, Policy, SearchState};
 
-use crate::Result;
 use crate::choice::one_step;
 
 /// Parameters of [`Thompson`] (`kind = "thompson"`); there are none.
@@ -18,7 +18,7 @@ impl ThompsonParams {
     ///
     /// # Errors
     /// None; the signature is that of every baseline's parameters.
-    pub fn validate(self) -> Result<Thompson> {
+    pub fn validate(self) -> Result<Thompson, ParamError> {
         Ok(Thompson)
     }
 }

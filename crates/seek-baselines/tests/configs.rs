@@ -2,8 +2,21 @@
 //! sensor and policy tables parse into the workspace's types with the protocol's values.
 //! (The scenario's own keys are the runner's to check.)
 
-use seek_baselines::{BaselineParams, InfotaxisParams, SpaceAwareInfotaxisParams};
-use seek_field::{FieldSpec, PlumeParams, SensorSpec};
+use seek_baselines::{InfotaxisParams, SpaceAwareInfotaxisParams};
+use seek_field::{PlumeParams, TruncatedParams};
+
+/// The table without its `model` or `kind` key, which must be `name`.
+fn named(value: &toml::Value, tag: &str, name: &str) -> toml::Value {
+    let mut table = value.as_table().unwrap().clone();
+    assert_eq!(
+        table
+            .remove(tag)
+            .and_then(|v| v.as_str().map(str::to_owned))
+            .as_deref(),
+        Some(name)
+    );
+    toml::Value::Table(table)
+}
 
 fn check(text: &str, n: i64, lambda: f64, r_dt: f64, k: u32, cap: i64) {
     let doc: toml::Table = toml::from_str(text).unwrap();
@@ -26,30 +39,33 @@ fn check(text: &str, n: i64, lambda: f64, r_dt: f64, k: u32, cap: i64) {
     assert_eq!(scenario["stay"].as_bool(), Some(false));
     assert_eq!(scenario["connectivity"].as_integer(), Some(4));
     assert_eq!(scenario["max_steps"].as_integer(), Some(cap));
-    let field: FieldSpec = scenario["field"].clone().try_into().unwrap();
-    assert_eq!(
-        field,
-        FieldSpec::Plume(PlumeParams::isotropic(lambda, r_dt, 1.0))
-    );
-    let sensor: SensorSpec = scenario["sensor"].clone().try_into().unwrap();
+    let field: PlumeParams = named(&scenario["field"], "model", "plume")
+        .try_into()
+        .unwrap();
+    assert_eq!(field, PlumeParams::isotropic(lambda, r_dt, 1.0));
+    let sensor: TruncatedParams = named(&scenario["sensor"], "model", "truncated")
+        .try_into()
+        .unwrap();
     assert_eq!(
         sensor,
-        SensorSpec::Truncated {
+        TruncatedParams {
             dt: 1.0,
             categories: k
         }
     );
     let policies = doc["policies"].as_table().unwrap();
-    let info: BaselineParams = policies["infotaxis"].clone().try_into().unwrap();
-    assert_eq!(info, BaselineParams::Infotaxis(InfotaxisParams::default()));
-    let sai: BaselineParams = policies["space-aware-infotaxis"]
-        .clone()
+    let info: InfotaxisParams = named(&policies["infotaxis"], "kind", "infotaxis")
         .try_into()
         .unwrap();
-    assert_eq!(
-        sai,
-        BaselineParams::SpaceAwareInfotaxis(SpaceAwareInfotaxisParams::default())
-    );
+    assert_eq!(info, InfotaxisParams::default());
+    let sai: SpaceAwareInfotaxisParams = named(
+        &policies["space-aware-infotaxis"],
+        "kind",
+        "space-aware-infotaxis",
+    )
+    .try_into()
+    .unwrap();
+    assert_eq!(sai, SpaceAwareInfotaxisParams::default());
     assert_eq!(policies.len(), 2);
 }
 

@@ -1,6 +1,6 @@
 //! Errors of the estimator.
 
-use seek_core::Cell;
+use seek_core::{Cell, Grid};
 
 /// What the estimator refuses, always leaving the posterior as it was.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -68,3 +68,22 @@ pub enum Error {
 
 /// Result with this crate's [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// An error unless `a` and `b` are the same grid: the one check, shared by every layer, that
+/// objects meant to work together (a model, a posterior, visit counts) were built for one
+/// grid.
+///
+/// # Errors
+/// [`Error::GridMismatch`] with `a` first.
+pub fn check_same_grid(a: Grid, b: Grid) -> Result<()> {
+    if a == b {
+        Ok(())
+    } else {
+        Err(Error::GridMismatch {
+            left: a.width(),
+            left_h: a.height(),
+            right: b.width(),
+            right_h: b.height(),
+        })
+    }
+}

@@ -42,7 +42,7 @@ mod model;
 mod posterior;
 mod table;
 
-pub use error::{Error, Result};
+pub use error::{Error, Result, check_same_grid};
 pub use map::GridMap;
 pub use model::{OUTCOME_TAIL, ObservationModel};
 pub use posterior::Posterior;

@@ -178,17 +178,7 @@ impl Posterior {
 
     /// An error unless `model` is of this posterior's grid.
     pub(crate) fn check_model(&self, model: &ObservationModel) -> Result<()> {
-        let (a, b) = (self.grid, model.grid());
-        if a == b {
-            Ok(())
-        } else {
-            Err(Error::GridMismatch {
-                left: a.width(),
-                left_h: a.height(),
-                right: b.width(),
-                right_h: b.height(),
-            })
-        }
+        crate::check_same_grid(self.grid, model.grid())
     }
 
     /// Bayes' rule for the measurement `z` taken at `at`, eq. (9):

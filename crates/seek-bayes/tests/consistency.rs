@@ -12,7 +12,23 @@ use seek_core::{Cell, Connectivity, Grid, Motion};
 use std::sync::Arc;
 
 use common::config;
-use seek_field::{ExponentialParams, FieldSpec, PlumeParams};
+use seek_field::{ExponentialParams, Field, PlumeParams};
+
+/// One of the two field models, with its parameters.
+#[derive(Debug, Clone, Copy)]
+enum FieldSpec {
+    Plume(PlumeParams),
+    Exponential(ExponentialParams),
+}
+
+impl FieldSpec {
+    fn build(&self) -> Result<Arc<dyn Field>, seek_field::ParamError> {
+        Ok(match *self {
+            Self::Plume(p) => Arc::new(p.validate()?),
+            Self::Exponential(p) => Arc::new(p.validate()?),
+        })
+    }
+}
 
 /// Measurements allowed per replicate before the claim is judged.
 const MAX_MEASUREMENTS: usize = 20_000;

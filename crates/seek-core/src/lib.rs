@@ -5,7 +5,7 @@
 //! detection function count how often it has been in each cell ([`VisitCounts`]).
 //!
 //! Everything above this crate (fields, the estimator, planners, the simulator) speaks in
-//! these types.
+//! these types, and reports a parameter out of range as one [`ParamError`].
 //!
 //! # Example
 //! ```
@@ -21,9 +21,11 @@
 mod error;
 mod grid;
 mod motion;
+mod param;
 mod visits;
 
 pub use error::{Error, Result};
 pub use grid::{Cell, Grid};
 pub use motion::{Connectivity, Motion, Move};
+pub use param::ParamError;
 pub use visits::VisitCounts;

@@ -5,7 +5,9 @@ use serde::{Deserialize, Serialize};
 use seek_core::Cell;
 
 use crate::error::positive;
-use crate::{Field, Result};
+use seek_core::ParamError;
+
+use crate::Field;
 
 /// Parameters of the exponential field (`model = "exponential"`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -41,7 +43,7 @@ impl ExponentialParams {
     ///
     /// # Errors
     /// A rate or length that is not a finite positive number.
-    pub fn validate(self) -> Result<Exponential> {
+    pub fn validate(self) -> Result<Exponential, ParamError> {
         positive("release_rate", self.release_rate)?;
         positive("length", self.length)?;
         Ok(Exponential { params: self })

@@ -15,8 +15,11 @@
 //! | [`BinarySensor`] | `1` if the Poisson count is at least one, else `0` |
 //! | [`TruncatedSensor`] | `0..K-1`, the last meaning `>= K-1` (OTTO's hit model) |
 //!
-//! Parameters deserialise into plain structs ([`PlumeParams`], ...) and one `validate()`
-//! turns them into the checked model, with errors that name the parameter and its value.
+//! Parameters deserialise into plain structs ([`PlumeParams`], [`PoissonParams`], ...) and
+//! one `validate()` turns them into the checked model; a value out of range is a
+//! [`ParamError`] naming the parameter and its value. Which model a configuration names
+//! (`model = "plume"`) is looked up in the runner's registry, where these models are
+//! registered like anyone else's.
 //!
 //! # Example
 //! ```
@@ -38,7 +41,7 @@ mod field;
 mod plume;
 mod poisson;
 mod sensor;
-mod spec;
+mod sensor_params;
 
 pub use bessel::bessel_k0;
 pub use error::{Error, Result};
@@ -46,5 +49,6 @@ pub use exponential::{Exponential, ExponentialParams};
 pub use field::Field;
 pub use plume::{Plume, PlumeParams};
 pub use poisson::{ln_factorial, poisson_log_pmf, poisson_tail_log};
+pub use seek_core::ParamError;
 pub use sensor::{BinarySensor, PoissonSensor, Sensor, TruncatedSensor};
-pub use spec::{FieldSpec, SensorSpec};
+pub use sensor_params::{BinaryParams, PoissonParams, TruncatedParams};

@@ -5,7 +5,9 @@ use serde::{Deserialize, Serialize};
 use seek_core::Cell;
 
 use crate::error::{finite, positive};
-use crate::{Error, Field, Result, bessel_k0};
+use seek_core::ParamError;
+
+use crate::{Field, bessel_k0};
 
 /// Parameters of the plume model as they appear in a configuration (`[scenario.field]`,
 /// `model = "plume"`); defaults are the paper's (section VI), without wind.
@@ -84,20 +86,27 @@ impl PlumeParams {
     /// # Errors
     /// A parameter that is not finite, a non-positive rate, lifetime, diffusivity or sensor
     /// size, or a plume whose `gamma` does not exceed the sensor size.
-    pub fn validate(self) -> Result<Plume> {
+    pub fn validate(self) -> Result<Plume, ParamError> {
         let release_rate = positive("release_rate", self.release_rate)?;
         let lifetime = positive("lifetime", self.lifetime)?;
         let diffusivity = positive("diffusivity", self.diffusivity)?;
         let wind = [
-            finite("wind[0]", self.wind[0])?,
-            finite("wind[1]", self.wind[1])?,
+            finite("wind", self.wind[0]).map_err(|e| e.at_index(0))?,
+            finite("wind", self.wind[1]).map_err(|e| e.at_index(1))?,
         ];
         let sensor_size = positive("sensor_size", self.sensor_size)?;
         let speed2 = wind[0] * wind[0] + wind[1] * wind[1];
         let gamma =
             (diffusivity * lifetime / (1.0 + speed2 * lifetime / (4.0 * diffusivity))).sqrt();
         if !(gamma > sensor_size) {
-            return Err(Error::ShortPlume { gamma, sensor_size });
+            // ln(gamma / a) of eq. (16) must be positive.
+            return Err(ParamError::new(
+                "sensor_size",
+                sensor_size,
+                format!(
+                    "must be below the plume travel distance gamma = {gamma} (ln(gamma/a) > 0 in eq. 16)"
+                ),
+            ));
         }
         Ok(Plume {
             params: self,
@@ -258,7 +267,7 @@ mod tests {
                 sensor_size: 60.0,
                 ..base
             })
-            .starts_with("plume travel distance")
+            .starts_with("sensor_size must be below the plume travel distance gamma")
         );
     }
 

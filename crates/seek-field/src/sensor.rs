@@ -7,7 +7,7 @@ use rand_distr::{Distribution, Poisson};
 
 use crate::error::positive;
 use crate::poisson::{poisson_log_pmf, poisson_tail_log};
-use crate::{Error, Result};
+use seek_core::ParamError;
 
 /// A sensor: the distribution of a measurement `z` taken for `dt` seconds in a field of
 /// mean rate `rate` (hits per second), `p_theta(z | x)` with `rate = R_theta(x)`.
@@ -65,7 +65,7 @@ impl PoissonSensor {
     ///
     /// # Errors
     /// `dt` not a finite positive number.
-    pub fn new(dt: f64) -> Result<Self> {
+    pub fn new(dt: f64) -> Result<Self, ParamError> {
         Ok(Self {
             dt: positive("dt", dt)?,
         })
@@ -112,7 +112,7 @@ impl BinarySensor {
     ///
     /// # Errors
     /// `dt` not a finite positive number.
-    pub fn new(dt: f64) -> Result<Self> {
+    pub fn new(dt: f64) -> Result<Self, ParamError> {
         Ok(Self {
             dt: positive("dt", dt)?,
         })
@@ -159,9 +159,9 @@ impl TruncatedSensor {
     ///
     /// # Errors
     /// `dt` not a finite positive number, or fewer than two categories.
-    pub fn new(dt: f64, categories: u32) -> Result<Self> {
+    pub fn new(dt: f64, categories: u32) -> Result<Self, ParamError> {
         if categories < 2 {
-            return Err(Error::Categories(categories));
+            return Err(ParamError::new("categories", categories, "must be >= 2"));
         }
         Ok(Self {
             dt: positive("dt", dt)?,

@@ -16,7 +16,7 @@ use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
 use seek_field::{PlumeParams, PoissonSensor};
 use seek_plan::{BlmpcParams, BranchAndBound, Exhaustive, Solver};
-use seek_policy::{Costs, Policy, SearchState};
+use seek_policy::{Policy, SearchState};
 
 #[path = "../tests/common/table1.rs"]
 mod table1;
@@ -64,18 +64,9 @@ impl World {
     }
 
     fn state<'a>(&'a self, posterior: &'a Posterior) -> SearchState<'a> {
-        SearchState {
-            model: &self.model,
-            motion: Motion::new(Connectivity::Four, true),
-            posterior,
-            robot: self.robot,
-            visits: &self.visits,
-            detection: 1.0,
-            costs: Costs::default(),
-            budget_left: None,
-            steps_taken: 0,
-            measurements_taken: 0,
-        }
+        let motion = Motion::new(Connectivity::Four, true);
+        SearchState::new(&self.model, motion, posterior, self.robot, &self.visits)
+            .expect("the bench's pieces share one grid")
     }
 }
 

@@ -2,9 +2,7 @@
 
 use std::fmt::Debug;
 
-use seek_core::Cell;
-
-use crate::error::{Result, parameter};
+use seek_core::{Cell, ParamError};
 
 /// The detection function `beta(x, m)`: the probability of failing to detect a target in
 /// cell `x` on the first `m - 1` visits and detecting it on the `m`-th (section II).
@@ -28,11 +26,11 @@ impl Geometric {
     ///
     /// # Errors
     /// An `alpha` outside `(0, 1]`, naming the key `alpha`.
-    pub fn new(alpha: f64) -> Result<Self> {
+    pub fn new(alpha: f64) -> Result<Self, ParamError> {
         if alpha > 0.0 && alpha <= 1.0 {
             Ok(Self { alpha })
         } else {
-            Err(parameter("alpha", alpha, "must be in (0, 1]"))
+            Err(ParamError::new("alpha", alpha, "must be in (0, 1]"))
         }
     }
 

@@ -17,7 +17,10 @@
 //!    stops at a safety node limit, so no decision runs unbounded.
 //!
 //! Parameters come from a configuration as [`BlmpcParams`] and are checked once by
-//! [`BlmpcParams::validate`].
+//! [`BlmpcParams::validate`]; a configuration may list the terms of the objective itself
+//! (`terms = [{ term = "detection" }, { term = "terminal", lambda = 0.8 }]`), each term's
+//! parameters ([`DetectionTermParams`], [`TerminalTermParams`], [`InformationTermParams`])
+//! validated into its [`RewardTerm`].
 //!
 //! # Example: BLMPC in your own simulation loop
 //! ```
@@ -27,7 +30,7 @@
 //! use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
 //! use seek_field::{PlumeParams, PoissonSensor};
 //! use seek_plan::BlmpcParams;
-//! use seek_policy::{Costs, Policy, SearchState};
+//! use seek_policy::{Policy, SearchState};
 //!
 //! let grid = Grid::new(21, 21)?;
 //! let model = ObservationModel::new(
@@ -49,18 +52,7 @@
 //!     // Measure where the robot is and update the belief, eq. (9).
 //!     let z = model.sensor().sample(model.rate(source, robot), &mut rng);
 //!     posterior.update(&model, robot, z)?;
-//!     let state = SearchState {
-//!         model: &model,
-//!         motion,
-//!         posterior: &posterior,
-//!         robot,
-//!         visits: &visits,
-//!         detection: 1.0,
-//!         costs: Costs::default(),
-//!         budget_left: None,
-//!         steps_taken: 0,
-//!         measurements_taken: 0,
-//!     };
+//!     let state = SearchState::new(&model, motion, &posterior, robot, &visits)?;
 //!     let plan = policy.plan(&state, &mut rng)?;
 //!     assert!(plan.info.proven_optimal == Some(true));
 //!     // Execute the window; stop on arriving at the source.
@@ -89,6 +81,7 @@ mod policy;
 mod problem;
 mod reward;
 pub mod solver;
+mod terms;
 
 pub use detection::{DetectionFunction, Geometric};
 pub use error::{Error, Result};
@@ -100,3 +93,4 @@ pub use reward::{
     Decision, DetectionReward, InformationReward, RewardTables, RewardTerm, TerminalReward,
 };
 pub use solver::{BranchAndBound, Exhaustive, Solution, Solver};
+pub use terms::{DetectionTermParams, InformationTermParams, TerminalTermParams};

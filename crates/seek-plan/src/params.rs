@@ -1,15 +1,14 @@
-//! The BLMPC parameters as a configuration gives them, and their validation.
-
-use std::sync::Arc;
+//! The BLMPC parameters as a configuration gives them, and their range checks.
+//!
+//! Plain data: nothing here knows the policy that uses them ([`BlmpcParams::validate`],
+//! which builds the policy, sits beside [`BlmpcPolicy`](crate::BlmpcPolicy)).
 
 use serde::{Deserialize, Serialize};
 
+use seek_core::ParamError;
+
 use crate::detection::Geometric;
-use crate::error::{Result, parameter};
 use crate::horizon::EntropyUnit;
-use crate::policy::BlmpcPolicy;
-use crate::reward::{DetectionReward, RewardTerm, TerminalReward};
-use crate::solver::{BranchAndBound, Exhaustive, Solver};
 
 /// The largest `max_horizon` accepted: the reward tables of a window grow as `I^3`.
 pub const MAX_HORIZON_LIMIT: usize = 200;
@@ -102,54 +101,57 @@ impl Default for BlmpcParams {
 }
 
 impl BlmpcParams {
-    /// Checks every parameter and builds the policy: detection reward with the geometric
-    /// detection function, terminal reward `lambda T`, and the chosen solver.
+    /// Checks every parameter's range and returns the detection function of `alpha`;
+    /// [`BlmpcParams::validate`] builds the policy from the checked parameters.
     ///
     /// # Errors
-    /// [`Error::Parameter`](crate::Error::Parameter) naming the first key out of range and
-    /// its value (`"alpha must be in (0, 1], got 2"`).
-    pub fn validate(self) -> Result<BlmpcPolicy> {
+    /// A [`ParamError`] naming the first key out of range and its value
+    /// (`"alpha must be in (0, 1], got 2"`).
+    pub fn check(&self) -> Result<Geometric, ParamError> {
         let detection = Geometric::new(self.alpha)?;
         if !(self.lambda.is_finite() && self.lambda >= 0.0) {
-            return Err(parameter("lambda", self.lambda, "must be finite and >= 0"));
+            return Err(ParamError::new(
+                "lambda",
+                self.lambda,
+                "must be finite and >= 0",
+            ));
         }
         if !(self.kappa.is_finite() && self.kappa > 0.0) {
-            return Err(parameter("kappa", self.kappa, "must be finite and > 0"));
+            return Err(ParamError::new(
+                "kappa",
+                self.kappa,
+                "must be finite and > 0",
+            ));
         }
         if !(self.measurement_cost.is_finite() && self.measurement_cost >= 0.0) {
-            return Err(parameter(
+            return Err(ParamError::new(
                 "measurement_cost",
                 self.measurement_cost,
                 "must be finite and >= 0",
             ));
         }
         if !(1..=MAX_HORIZON_LIMIT).contains(&self.max_horizon) {
-            return Err(parameter(
+            return Err(ParamError::new(
                 "max_horizon",
                 self.max_horizon,
                 "must be in [1, 200]",
             ));
         }
         if self.node_limit == 0 {
-            return Err(parameter("node_limit", self.node_limit, "must be >= 1"));
+            return Err(ParamError::new(
+                "node_limit",
+                self.node_limit,
+                "must be >= 1",
+            ));
         }
         if self.safety_node_limit == 0 {
-            return Err(parameter(
+            return Err(ParamError::new(
                 "safety_node_limit",
                 self.safety_node_limit,
                 "must be >= 1",
             ));
         }
-        let solver: Arc<dyn Solver> = match self.solver {
-            SolverKind::BranchAndBound => Arc::new(BranchAndBound::bounded(self.safety_node_limit)),
-            SolverKind::Exhaustive => Arc::new(Exhaustive),
-            SolverKind::Bounded => Arc::new(BranchAndBound::bounded(self.node_limit)),
-        };
-        let terms: Vec<Arc<dyn RewardTerm>> = vec![
-            Arc::new(DetectionReward::new(Arc::new(detection))),
-            Arc::new(TerminalReward::new(self.lambda)),
-        ];
-        Ok(BlmpcPolicy::from_parts(self, terms, solver))
+        Ok(detection)
     }
 }
 

@@ -4,13 +4,41 @@ use std::sync::Arc;
 
 use rand::Rng;
 
-use seek_policy::{Error, Plan, PlanInfo, Policy, Result, SearchState};
+use seek_core::ParamError;
+use seek_policy::{Plan, PlanInfo, Policy, Result, SearchState};
 
 use crate::horizon::{planning_horizon, steps_within_budget};
-use crate::params::BlmpcParams;
+use crate::params::{BlmpcParams, SolverKind};
 use crate::problem::Problem;
-use crate::reward::{Decision, RewardTables, RewardTerm};
-use crate::solver::{Solution, Solver};
+use crate::reward::{Decision, DetectionReward, RewardTables, RewardTerm, TerminalReward};
+use crate::solver::{BranchAndBound, Exhaustive, Solution, Solver};
+
+impl BlmpcParams {
+    /// Checks every parameter ([`BlmpcParams::check`]) and builds the policy: the paper's
+    /// terms (detection reward with the geometric detection function of `alpha`, terminal
+    /// reward `lambda T`) and the chosen solver.
+    ///
+    /// # Errors
+    /// A [`ParamError`] naming the first key out of range and its value
+    /// (`"alpha must be in (0, 1], got 2"`).
+    pub fn validate(self) -> std::result::Result<BlmpcPolicy, ParamError> {
+        let detection = self.check()?;
+        let solver: Arc<dyn Solver> = match self.solver {
+            SolverKind::BranchAndBound => Arc::new(BranchAndBound::bounded(self.safety_node_limit)),
+            SolverKind::Exhaustive => Arc::new(Exhaustive),
+            SolverKind::Bounded => Arc::new(BranchAndBound::bounded(self.node_limit)),
+        };
+        let terms: Vec<Arc<dyn RewardTerm>> = vec![
+            Arc::new(DetectionReward::new(Arc::new(detection))),
+            Arc::new(TerminalReward::new(self.lambda)),
+        ];
+        Ok(BlmpcPolicy {
+            params: self,
+            terms,
+            solver,
+        })
+    }
+}
 
 /// The BLMPC policy (Algorithm 1, problem 11): after each measurement, pick the horizon
 /// `I_k` of eq. (10), cut it to the budget, and return the plan of `I_k` steps that
@@ -31,18 +59,6 @@ pub struct BlmpcPolicy {
 }
 
 impl BlmpcPolicy {
-    pub(crate) fn from_parts(
-        params: BlmpcParams,
-        terms: Vec<Arc<dyn RewardTerm>>,
-        solver: Arc<dyn Solver>,
-    ) -> Self {
-        Self {
-            params,
-            terms,
-            solver,
-        }
-    }
-
     /// The validated parameters.
     #[must_use]
     pub fn params(&self) -> &BlmpcParams {
@@ -112,18 +128,10 @@ impl BlmpcPolicy {
         horizon: usize,
         entropy: f64,
     ) -> Result<Problem> {
+        // The fields of a state are public, so it may not have come through
+        // `SearchState::new`: the same check, once per decision.
+        state.check()?;
         let grid = state.model.grid();
-        for other in [state.posterior.grid(), state.visits.grid()] {
-            if other != grid {
-                return Err(Error::Bayes(seek_bayes::Error::GridMismatch {
-                    left: grid.width(),
-                    left_h: grid.height(),
-                    right: other.width(),
-                    right_h: other.height(),
-                }));
-            }
-        }
-        grid.check(state.robot)?;
         let horizon = horizon.max(1);
         let mut tables = RewardTables::new(grid, state.robot, horizon, state.visits);
         let decision = Decision {

@@ -1,7 +1,7 @@
 //! One instance of the MPC problem (11): a start cell, a horizon, the motion model and the
 //! reward tables of every term, over the cells of the planning window.
 
-use seek_core::{Cell, Grid, Motion};
+use seek_core::{Cell, Grid, Motion, ParamError};
 use seek_policy::{Error, Result};
 
 use crate::reward::{RewardTables, Window};
@@ -34,7 +34,7 @@ impl Problem {
     /// The problem of `tables` under `motion`.
     ///
     /// # Errors
-    /// [`Error::Parameter`] (`reward`) if a term left a reward that is NaN or infinite;
+    /// [`Error::Param`] (`reward`) if a term left a reward that is NaN or infinite;
     /// [`Error::InvalidPlan`] if no move leaves the robot's cell (a 1 x 1 grid without
     /// staying).
     pub fn new(motion: Motion, tables: RewardTables) -> Result<Self> {
@@ -48,11 +48,11 @@ impl Problem {
             let terminal = tables.terminal(i);
             let step = (0..horizon).map(|j| tables.step(i, j)).find(bad);
             if let Some(v) = step.or(bad(&terminal).then_some(terminal)) {
-                return Err(Error::Parameter {
-                    name: "reward",
-                    value: format!("{v} in {cell}"),
-                    expected: "must be finite",
-                });
+                return Err(Error::Param(ParamError::new(
+                    "reward",
+                    format!("{v} in {cell}"),
+                    "must be finite",
+                )));
             }
         }
         let start_node = tables

@@ -322,7 +322,8 @@ impl RewardTerm for TerminalReward {
 ///
 /// `q` is the same for every end cell, so this term shifts `J_k` without changing the plan;
 /// problem (11) leaves it out, and so does [`BlmpcPolicy`](crate::BlmpcPolicy) unless it is
-/// added with [`BlmpcPolicy::with_term`](crate::BlmpcPolicy::with_term).
+/// added with [`BlmpcPolicy::with_term`](crate::BlmpcPolicy::with_term) or named in a
+/// configuration's `terms` (`{ term = "information", weight = 1.0 }`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InformationReward {
     weight: f64,
@@ -333,6 +334,12 @@ impl InformationReward {
     #[must_use]
     pub fn new(weight: f64) -> Self {
         Self { weight }
+    }
+
+    /// The weight.
+    #[must_use]
+    pub fn weight(&self) -> f64 {
+        self.weight
     }
 }
 

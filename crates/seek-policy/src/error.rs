@@ -11,15 +11,8 @@ pub enum Error {
     #[error(transparent)]
     Grid(#[from] seek_core::Error),
     /// A policy parameter out of range.
-    #[error("{name} {expected}, got {value}")]
-    Parameter {
-        /// The parameter's name, as in the configuration.
-        name: &'static str,
-        /// The offending value, printed.
-        value: String,
-        /// What the value must be ("must be in (0, 1]").
-        expected: &'static str,
-    },
+    #[error(transparent)]
+    Param(#[from] seek_core::ParamError),
     /// No plan satisfies the cost constraint.
     #[error("no feasible plan: the cheapest costs {needed} s, the budget left is {budget} s")]
     Infeasible {

@@ -81,8 +81,9 @@ pub enum Error {
         policy: String,
         /// The episode index.
         episode: u64,
-        /// The simulator's error.
-        source: seek_sim::Error,
+        /// The simulator's error (boxed: with a parameter error's key, value and
+        /// expectation it is the largest variant by far).
+        source: Box<seek_sim::Error>,
     },
     /// A figure that could not be drawn.
     #[error("plot: {0}")]

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use seek_policy::Policy;
 use seek_sim::{EpisodeSeeds, Scenario};
 
-use crate::config::ScenarioParams;
+use crate::config::scenario::ScenarioParams;
 
 /// A policy with its name in the configuration (`[policies.NAME]`).
 #[derive(Debug)]

@@ -3,7 +3,10 @@
 //! - [`config`]: TOML configurations (SPEC section 9), validated once into an
 //!   [`Experiment`]; `[sweep]` expands into labelled variants; errors name the file, line,
 //!   key and value.
-//! - [`registry`]: policy kinds by name (`kind = "blmpc"`, ...), one function per kind.
+//! - [`registry`]: field models, sensor models, BLMPC reward terms and policy kinds by
+//!   name (`model = "plume"`, `kind = "blmpc"`, ...), the workspace's registered like
+//!   anyone's; [`cli`]: the whole `seek` command line over a registry, for the `seek`
+//!   binary and for crates that add their own entries.
 //! - [`run`]: every episode in parallel (rayon), each with its own random streams, appended
 //!   to `episodes.jsonl` as it finishes; `--resume` and `--shard K/N`.
 //! - [`merge`]: joining shards; [`summary`]: means and 95% confidence intervals;
@@ -29,12 +32,12 @@
 //! #         -> seek_policy::Result<seek_policy::Plan> { Ok(seek_policy::Plan::new(vec![s.robot])) }
 //! # }
 //! /// A policy kind of your own: its parameters (none here) and their validation.
-//! #[derive(serde::Deserialize)]
+//! #[derive(serde::Serialize, serde::Deserialize)]
 //! #[serde(deny_unknown_fields)]
 //! struct StillParams {}
 //!
-//! let registry = Registry::empty().with("still", |table| {
-//!     seek_runner::registry::build_from(table, |_: StillParams| Ok::<_, String>(Still))
+//! let registry = Registry::standard().with_policy("still", "stays put", |_: StillParams, _: &Registry| {
+//!     Ok(Box::new(Still) as Box<dyn seek_policy::Policy>)
 //! });
 //! let experiment = parse_experiment(text, "demo.toml", Overrides::default(), &registry)?;
 //! assert_eq!(experiment.jobs().len(), 3);
@@ -42,6 +45,7 @@
 //! # Ok::<(), seek_runner::Error>(())
 //! ```
 
+pub mod cli;
 pub mod config;
 mod error;
 mod experiment;
@@ -54,7 +58,7 @@ pub mod run;
 pub mod summary;
 pub mod trace;
 
-pub use config::{Overrides, load_experiment, parse_experiment};
+pub use config::{ModelSpec, Overrides, load_experiment, parse_experiment};
 pub use error::{ConfigError, Error, Result};
 pub use experiment::{Experiment, Job, Layout, LayoutPolicy, LayoutVariant, NamedPolicy, Variant};
 pub use merge::{MergeReport, merge_runs};

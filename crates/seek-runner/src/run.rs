@@ -188,7 +188,7 @@ pub fn run_job(experiment: &Experiment, job: Job) -> Result<EpisodeRecord> {
             scenario: variant.label.clone(),
             policy: policy.name.clone(),
             episode: job.episode,
-            source,
+            source: Box::new(source),
         },
     )?;
     Ok(EpisodeRecord::new(
@@ -306,13 +306,12 @@ pub fn run_experiment(
 
 #[cfg(test)]
 mod tests {
-    use serde::Deserialize;
+    use serde::{Deserialize, Serialize};
 
     use seek_core::Cell;
     use seek_policy::{Plan, Policy, SearchState};
 
     use super::*;
-    use crate::registry::build_from;
     use crate::{Overrides, Registry, parse_experiment};
 
     /// Goes east, three steps per measurement.
@@ -333,13 +332,13 @@ mod tests {
         }
     }
 
-    #[derive(Deserialize)]
+    #[derive(Serialize, Deserialize)]
     #[serde(deny_unknown_fields)]
     struct NoParams {}
 
     fn east() -> Registry {
-        Registry::empty().with("east", |t| {
-            build_from(t, |_: NoParams| Ok::<_, String>(East))
+        Registry::standard().with_policy("east", "goes east", |_: NoParams, _: &Registry| {
+            Ok(Box::new(East) as Box<dyn Policy>)
         })
     }
 

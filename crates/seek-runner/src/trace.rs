@@ -4,14 +4,18 @@
 //! episode): same streams, same result (the trace's `result` equals that line of
 //! `episodes.jsonl` but for `wall_us`).
 
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
 use seek_core::{Cell, Connectivity};
-use seek_field::{FieldSpec, SensorSpec};
+use seek_field::Field;
 use seek_sim::{TraceEvent, TraceRecorder, run_episode_observed};
 
+use crate::config::ModelSpec;
 use crate::experiment::{Experiment, Job};
 use crate::record::EpisodeRecord;
+use crate::registry::Registry;
 use crate::{Error, Result};
 
 /// One measurement of a trace, for plots and scripts.
@@ -50,10 +54,10 @@ pub struct TraceFile {
     pub stay: bool,
     /// Seconds per step.
     pub move_time: f64,
-    /// The field model and its parameters (`[scenario.field]`).
-    pub field: FieldSpec,
-    /// The sensor model (`[scenario.sensor]`).
-    pub sensor: SensorSpec,
+    /// The field model by name and its parameters (`[scenario.field]`, resolved).
+    pub field: ModelSpec,
+    /// The sensor model by name and its parameters (`[scenario.sensor]`, resolved).
+    pub sensor: ModelSpec,
     /// The robot's start.
     pub start: Cell,
     /// The true source.
@@ -66,6 +70,20 @@ pub struct TraceFile {
     pub measurements: Vec<TraceMeasurement>,
     /// Every event (measurements, plans with their horizons, steps, posterior snapshots).
     pub events: Vec<TraceEvent>,
+}
+
+impl TraceFile {
+    /// The trace's field, built again by the registry entry it names.
+    ///
+    /// # Errors
+    /// A model the registry does not know, or parameters it refuses.
+    pub fn build_field(&self, registry: &Registry) -> Result<Arc<dyn Field>> {
+        let built = registry
+            .fields
+            .build(&self.field.model, &self.field.params, &())
+            .map_err(|e| Error::Usage(format!("the trace's field: {e}")))?;
+        Ok(Arc::from(built.value))
+    }
 }
 
 /// Finds the job of `policy`'s episode `episode` in the scenario labelled `scenario` (which
@@ -149,7 +167,7 @@ pub fn trace_episode(experiment: &Experiment, job: Job, snapshots: usize) -> Res
         scenario: variant.label.clone(),
         policy: policy.name.clone(),
         episode: job.episode,
-        source,
+        source: Box::new(source),
     })?;
     let trace = recorder.trace;
     let measurements = trace
@@ -183,8 +201,8 @@ pub fn trace_episode(experiment: &Experiment, job: Job, snapshots: usize) -> Res
         connectivity: p.connectivity,
         stay: p.stay,
         move_time: p.move_time,
-        field: p.field,
-        sensor: p.sensor,
+        field: p.field.clone(),
+        sensor: p.sensor.clone(),
         start: result.start,
         source: result.source,
         path: trace.path(),

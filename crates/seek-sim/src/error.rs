@@ -4,16 +4,10 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// A scenario parameter out of range; `key` is its configuration name.
-    #[error("{key} {expected}, got {value}")]
-    Parameter {
-        /// Configuration key (`scenario.start`, `max_time`, ...).
-        key: &'static str,
-        /// The offending value, printed.
-        value: String,
-        /// What it must be.
-        expected: String,
-    },
+    /// A scenario parameter out of range; its `key` is the key in `[scenario]` (`start`,
+    /// `max_time`, ...).
+    #[error(transparent)]
+    Param(#[from] seek_core::ParamError),
     /// The policy failed to plan.
     #[error("policy: {0}")]
     Policy(#[from] seek_policy::Error),

@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use rand::{Rng, RngExt};
 use seek_bayes::ObservationModel;
-use seek_core::{Cell, Motion};
+use seek_core::{Cell, Motion, ParamError};
 use seek_policy::Costs;
 
 use crate::{Error, Result};
@@ -77,11 +77,7 @@ fn parameter(
     value: impl std::fmt::Display,
     expected: impl Into<String>,
 ) -> Error {
-    Error::Parameter {
-        key,
-        value: value.to_string(),
-        expected: expected.into(),
-    }
+    Error::Param(ParamError::new(key, value, expected))
 }
 
 impl Scenario {
@@ -246,34 +242,26 @@ impl ScenarioBuilder {
         self
     }
 
-    /// Checks every parameter once; errors name the configuration key and the value.
+    /// Checks every parameter once; errors name the key in `[scenario]` and the value.
     ///
     /// # Errors
-    /// [`Error::Parameter`] for an out-of-range value, a cell off the grid, a source on the
+    /// [`Error::Param`] for an out-of-range value, a cell off the grid, a source on the
     /// start, a minimum distance no pair of cells satisfies, or a positive first measurement
     /// with a source drawn from the belief in a field that is not translation invariant.
     pub fn validate(self) -> Result<Scenario> {
         let grid = self.model.grid();
         if !(self.move_time > 0.0 && self.move_time.is_finite()) {
-            return Err(parameter(
-                "scenario.move_time",
-                self.move_time,
-                "must be > 0",
-            ));
+            return Err(parameter("move_time", self.move_time, "must be > 0"));
         }
         if !(self.detection > 0.0 && self.detection <= 1.0) {
-            return Err(parameter(
-                "scenario.detection",
-                self.detection,
-                "must be in (0, 1]",
-            ));
+            return Err(parameter("detection", self.detection, "must be in (0, 1]"));
         }
         if !(self.max_time > 0.0) || self.max_time.is_nan() {
-            return Err(parameter("scenario.max_time", self.max_time, "must be > 0"));
+            return Err(parameter("max_time", self.max_time, "must be > 0"));
         }
         if !(self.min_start_distance >= 0.0 && self.min_start_distance.is_finite()) {
             return Err(parameter(
-                "scenario.min_start_distance",
+                "min_start_distance",
                 self.min_start_distance,
                 "must be a finite number >= 0",
             ));
@@ -285,20 +273,12 @@ impl ScenarioBuilder {
         );
         if let Placement::Cell(c) = self.start {
             if grid.check(c).is_err() {
-                return Err(parameter(
-                    "scenario.start",
-                    format!("[{}, {}]", c.x, c.y),
-                    off_grid,
-                ));
+                return Err(parameter("start", format!("[{}, {}]", c.x, c.y), off_grid));
             }
         }
         if let SourcePlacement::Cell(c) = self.source {
             if grid.check(c).is_err() {
-                return Err(parameter(
-                    "scenario.source",
-                    format!("[{}, {}]", c.x, c.y),
-                    off_grid,
-                ));
+                return Err(parameter("source", format!("[{}, {}]", c.x, c.y), off_grid));
             }
         }
         let start_cell = match self.start {
@@ -309,14 +289,14 @@ impl ScenarioBuilder {
         if let (Some(s), SourcePlacement::Cell(t)) = (start_cell, self.source) {
             if s == t {
                 return Err(parameter(
-                    "scenario.source",
+                    "source",
                     format!("[{}, {}]", t.x, t.y),
                     "must differ from scenario.start",
                 ));
             }
         }
         let max_steps = match self.max_steps {
-            Some(0) => return Err(parameter("scenario.max_steps", 0, "must be >= 1")),
+            Some(0) => return Err(parameter("max_steps", 0, "must be >= 1")),
             Some(n) => n,
             None => (self.max_time / self.move_time).ceil().min(1e12) as usize,
         };
@@ -325,7 +305,7 @@ impl ScenarioBuilder {
             && !self.model.is_translation_invariant()
         {
             return Err(parameter(
-                "scenario.initial_measurement",
+                "initial_measurement",
                 "\"positive\"",
                 "needs a translation-invariant field when scenario.source = \"posterior\"",
             ));
@@ -357,7 +337,7 @@ impl ScenarioBuilder {
         };
         if !feasible {
             return Err(parameter(
-                "scenario.min_start_distance",
+                "min_start_distance",
                 scenario.min_start_distance,
                 "leaves no start and source far enough apart on this grid",
             ));

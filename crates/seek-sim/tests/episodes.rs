@@ -203,23 +203,23 @@ fn invalid_scenarios_name_the_key() {
     let base = || Scenario::new(model(5), four());
     assert_eq!(
         err(base().with_start(Placement::Cell(Cell::new(5, 0)))),
-        "scenario.start must be a cell of the 5 x 5 grid, got [5, 0]"
+        "start must be a cell of the 5 x 5 grid, got [5, 0]"
     );
     assert_eq!(
         err(base().with_detection(2.0)),
-        "scenario.detection must be in (0, 1], got 2"
+        "detection must be in (0, 1], got 2"
     );
     assert_eq!(
         err(base().with_max_time(-1.0)),
-        "scenario.max_time must be > 0, got -1"
+        "max_time must be > 0, got -1"
     );
-    assert!(err(base().with_min_start_distance(100.0)).starts_with("scenario.min_start_distance"));
+    assert!(err(base().with_min_start_distance(100.0)).starts_with("min_start_distance"));
     let same = base()
         .with_start(Placement::Cell(Cell::new(1, 1)))
         .with_source(SourcePlacement::Cell(Cell::new(1, 1)));
     assert_eq!(
         err(same),
-        "scenario.source must differ from scenario.start, got [1, 1]"
+        "source must differ from scenario.start, got [1, 1]"
     );
 }
 

@@ -13,7 +13,7 @@ use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
 use seek_field::{
     BinarySensor, ExponentialParams, Field, PlumeParams, PoissonSensor, Sensor, TruncatedSensor,
 };
-use seek_policy::{Costs, SearchState};
+use seek_policy::SearchState;
 
 /// The sensor models of SPEC section 3.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -128,18 +128,9 @@ pub fn state<'a>(
     motion: Motion,
     detection: f64,
 ) -> SearchState<'a> {
-    SearchState {
-        model,
-        motion,
-        posterior,
-        robot,
-        visits,
-        detection,
-        costs: Costs::default(),
-        budget_left: None,
-        steps_taken: 0,
-        measurements_taken: 0,
-    }
+    SearchState::new(model, motion, posterior, robot, visits)
+        .expect("a test state of one grid")
+        .with_detection(detection)
 }
 
 pub fn four(stay: bool) -> Motion {

@@ -8,7 +8,7 @@ use proptest::test_runner::{Config, RngSeed};
 use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Grid, Motion, VisitCounts};
 use seek_field::{ExponentialParams, Field, PlumeParams, PoissonSensor};
-use seek_policy::{Costs, SearchState};
+use seek_policy::SearchState;
 
 pub mod table1;
 
@@ -53,18 +53,15 @@ pub struct World {
 
 impl World {
     pub fn state(&self, budget_left: Option<f64>) -> SearchState<'_> {
-        SearchState {
-            model: &self.model,
-            motion: self.motion,
-            posterior: &self.posterior,
-            robot: self.robot,
-            visits: &self.visits,
-            detection: 1.0,
-            costs: Costs::default(),
-            budget_left,
-            steps_taken: 0,
-            measurements_taken: 0,
-        }
+        SearchState::new(
+            &self.model,
+            self.motion,
+            &self.posterior,
+            self.robot,
+            &self.visits,
+        )
+        .expect("a world of one grid")
+        .with_budget_left(budget_left)
     }
 
     /// `J` of problem (11) computed from its definition, independently of the planner's

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
 use seek_field::{PlumeParams, PoissonSensor};
-use seek_policy::{Costs, SearchState};
+use seek_policy::SearchState;
 
 /// The start of both episodes (the scenario's fixed start).
 pub const START: (usize, usize) = (85, 95);
@@ -100,17 +100,13 @@ impl Decision {
 
     /// The search state of the decision, without a budget.
     pub fn state(&self) -> SearchState<'_> {
-        SearchState {
-            model: &self.model,
-            motion: self.motion(),
-            posterior: &self.posterior,
-            robot: self.robot,
-            visits: &self.visits,
-            detection: 1.0,
-            costs: Costs::default(),
-            budget_left: None,
-            steps_taken: 0,
-            measurements_taken: 0,
-        }
+        SearchState::new(
+            &self.model,
+            self.motion(),
+            &self.posterior,
+            self.robot,
+            &self.visits,
+        )
+        .expect("a decision of one grid")
     }
 }

@@ -3,8 +3,8 @@
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
-use super::Seg;
 use crate::ConfigError;
+use crate::registry::Seg;
 
 /// A parsed TOML document that can say on which line a key (or a list element) is.
 pub(crate) struct Document<'a> {

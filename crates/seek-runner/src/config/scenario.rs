@@ -8,10 +8,11 @@ use serde::{Deserialize, Serialize, Serializer};
 
 use seek_bayes::ObservationModel;
 use seek_core::{Cell, Connectivity, Grid, Motion};
-use seek_field::{FieldSpec, SensorSpec};
 use seek_sim::{InitialMeasurement, Placement, Scenario, SourcePlacement};
 
-use super::Problem;
+use super::model::ModelSpec;
+use super::problem::Problem;
+use crate::registry::{Kinds, Registry, TableError};
 
 /// Where the source is: `[x, y]`, `"uniform"` or `"posterior"` (`scenario.source`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -189,57 +190,45 @@ pub struct ScenarioParams {
     /// How the first measurement is obtained.
     #[serde(default)]
     pub initial_measurement: InitialMeasurementParam,
-    /// `[scenario.field]`.
-    #[serde(default)]
-    pub field: FieldSpec,
-    /// `[scenario.sensor]`.
-    #[serde(default)]
-    pub sensor: SensorSpec,
+    /// `[scenario.field]`: a field model of the registry and its parameters (a table
+    /// without `model` is of the registry's default model, `plume`).
+    pub field: ModelSpec,
+    /// `[scenario.sensor]`: a sensor model of the registry and its parameters (default
+    /// `poisson`).
+    pub sensor: ModelSpec,
 }
 
-/// `message` without a leading `name ` (the lower crates' messages start with the
-/// parameter's name, which the configuration error already shows as its key).
-fn without_name(message: &str, name: &str) -> String {
-    message
-        .strip_prefix(name)
-        .and_then(|m| m.strip_prefix(' '))
-        .unwrap_or(message)
-        .to_owned()
-}
-
-/// The configuration key of a field or sensor parameter error (`wind[0]` is `wind`).
-fn parameter_problem(table: &str, e: &seek_field::Error) -> Problem {
-    let message = e.to_string();
-    let name = match e {
-        seek_field::Error::NotPositive { name, .. } | seek_field::Error::NotFinite { name, .. } => {
-            Some(name.split('[').next().unwrap_or(name))
-        }
-        seek_field::Error::Categories(_) => Some("categories"),
-        seek_field::Error::ShortPlume { .. } => Some("sensor_size"),
-        _ => None,
+/// Builds `spec` with `kinds`; errors are about the table at `table` (`scenario.field`).
+/// Returns the model and the spec with its parameters resolved (defaults filled in).
+fn build_model<T: ?Sized + 'static>(
+    kinds: &Kinds<T>,
+    spec: &ModelSpec,
+    table: &str,
+) -> Result<(Arc<T>, ModelSpec), Problem> {
+    let built = kinds
+        .build(&spec.model, &spec.params, &())
+        .map_err(|e| Problem::in_table(table, e))?;
+    let resolved = ModelSpec {
+        model: spec.model.clone(),
+        params: built.params,
     };
-    match name {
-        Some(n) => Problem::new(format!("{table}.{n}"), without_name(&message, n)),
-        None => Problem::new(table, message),
-    }
+    Ok((Arc::from(built.value), resolved))
 }
 
 impl ScenarioParams {
-    /// Builds the models and checks every parameter once, into the simulator's [`Scenario`].
+    /// Builds the models with the registry's field and sensor entries and checks every
+    /// parameter once, into the simulator's [`Scenario`]; also returns these parameters with
+    /// the models' parameters resolved (every key, defaults included), as the resolved
+    /// configuration records them.
     ///
     /// # Errors
     /// A [`Problem`] naming the offending `scenario.*` key.
-    pub(crate) fn validate(&self) -> Result<Scenario, Problem> {
+    pub(crate) fn validate(&self, registry: &Registry) -> Result<(Scenario, Self), Problem> {
         let [w, h] = self.grid;
         let grid = Grid::new(w, h).map_err(|e| Problem::new("scenario.grid", e.to_string()))?;
-        let field = self
-            .field
-            .build()
-            .map_err(|e| parameter_problem("scenario.field", &e))?;
-        let sensor = self
-            .sensor
-            .build()
-            .map_err(|e| parameter_problem("scenario.sensor", &e))?;
+        let (field, field_spec) = build_model(&registry.fields, &self.field, "scenario.field")?;
+        let (sensor, sensor_spec) =
+            build_model(&registry.sensors, &self.sensor, "scenario.sensor")?;
         let model = ObservationModel::new(grid, field, sensor)
             .map_err(|e| Problem::new("scenario.field", e.to_string()))?;
         let cell = |[x, y]: [usize; 2]| Cell::new(x, y);
@@ -265,10 +254,16 @@ impl ScenarioParams {
         if let Some(n) = self.max_steps {
             builder = builder.with_max_steps(n);
         }
-        builder.validate().map_err(|e| match e {
-            seek_sim::Error::Parameter { key, expected, .. } => Problem::new(key, expected),
+        let scenario = builder.validate().map_err(|e| match e {
+            seek_sim::Error::Param(e) => Problem::in_table("scenario", TableError::from(e)),
             other => Problem::new("scenario", other.to_string()),
-        })
+        })?;
+        let resolved = Self {
+            field: field_spec,
+            sensor: sensor_spec,
+            ..self.clone()
+        };
+        Ok((scenario, resolved))
     }
 }
 
@@ -300,38 +295,67 @@ mod tests {
         assert!(toml::from_str::<T>("s = [-1, 2]\nt = [3, 4]").is_err());
     }
 
+    /// `[scenario]` with the given keys and default field and sensor tables.
+    fn params(text: &str) -> ScenarioParams {
+        toml::from_str(&format!(
+            "{text}\n[field]\nmodel = \"plume\"\n[sensor]\nmodel = \"poisson\"\n"
+        ))
+        .unwrap()
+    }
+
     #[test]
     fn defaults_are_spec_section_1() {
-        let p: ScenarioParams = toml::from_str("grid = [11, 9]").unwrap();
+        let p = params("grid = [11, 9]");
         assert_eq!(p.connectivity, Connectivity::Four);
         assert_eq!((p.move_time, p.max_time, p.detection), (1.0, 20_000.0, 1.0));
         assert!(p.stay);
-        assert_eq!(p.sensor.dt(), 5.0);
-        let s = p.validate().unwrap();
+        let (s, resolved) = p.validate(&Registry::standard()).unwrap();
         assert_eq!(s.max_steps(), 20_000);
+        assert_eq!(s.costs().measurement_time, 5.0);
+        assert_eq!(resolved.sensor.params["dt"].as_float(), Some(5.0));
+        assert_eq!(resolved.field.params["lifetime"].as_float(), Some(2500.0));
+        assert_eq!(
+            resolved.field.params.len(),
+            5,
+            "every plume key, defaults included"
+        );
     }
 
     #[test]
     fn validation_names_the_key() {
-        let mut p: ScenarioParams = toml::from_str("grid = [11, 9]\nstart = [11, 0]").unwrap();
-        let e = p.validate().unwrap_err();
+        let registry = Registry::standard();
+        let mut p = params("grid = [11, 9]\nstart = [11, 0]");
+        let e = p.validate(&registry).unwrap_err();
         assert_eq!(e.key, "scenario.start");
         assert!(e.message.contains("11 x 9"), "{}", e.message);
         p.start = StartParam::Center;
         p.field = toml::from_str("model = \"plume\"\ndiffusivity = -1.0").unwrap();
-        let e = p.validate().unwrap_err();
+        let e = p.validate(&registry).unwrap_err();
         assert_eq!(
             (e.key.as_str(), e.message.as_str()),
             ("scenario.field.diffusivity", "must be > 0, got -1")
         );
-        p.field = FieldSpec::default();
-        p.sensor = SensorSpec::Truncated {
-            dt: 1.0,
-            categories: 1,
-        };
-        assert_eq!(p.validate().unwrap_err().key, "scenario.sensor.categories");
-        p.sensor = SensorSpec::default();
+        p.field = toml::from_str("model = \"plume\"\nwind = [0.0, nan]").unwrap();
+        let e = p.validate(&registry).unwrap_err();
+        assert_eq!(e.key, "scenario.field.wind");
+        p.field = ModelSpec::named("gauss");
+        let e = p.validate(&registry).unwrap_err();
+        assert_eq!(e.key, "scenario.field.model");
+        assert!(
+            e.message.contains("plume") && e.message.contains("exponential"),
+            "{}",
+            e.message
+        );
+        p.field = ModelSpec::named("plume");
+        p.sensor = toml::from_str("model = \"truncated\"\ndt = 1.0\ncategories = 1").unwrap();
+        assert_eq!(
+            p.validate(&registry).unwrap_err().key,
+            "scenario.sensor.categories"
+        );
+        p.sensor = toml::from_str("model = \"poisson\"\nk = 1").unwrap();
+        assert_eq!(p.validate(&registry).unwrap_err().key, "scenario.sensor.k");
+        p.sensor = ModelSpec::named("poisson");
         p.grid = [0, 3];
-        assert_eq!(p.validate().unwrap_err().key, "scenario.grid");
+        assert_eq!(p.validate(&registry).unwrap_err().key, "scenario.grid");
     }
 }

@@ -19,7 +19,8 @@
 
 use toml::{Table, Value};
 
-use super::{Problem, Seg, type_name};
+use super::problem::Problem;
+use crate::registry::{Seg, type_name};
 
 /// Top-level keys a sweep may not change: they name and seed the whole run.
 const FIXED: [&str; 3] = ["name", "seed", "sweep"];

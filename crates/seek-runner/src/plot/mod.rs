@@ -19,6 +19,7 @@ use plotters::style::{FontStyle, register_font};
 
 use seek_core::Cell;
 
+use crate::registry::Registry;
 use crate::trace::TraceFile;
 use crate::{Error, Result};
 
@@ -136,12 +137,11 @@ struct FieldMap {
 }
 
 impl FieldMap {
-    fn new(trace: &TraceFile, log_scale: bool) -> Result<Self> {
+    fn new(trace: &TraceFile, registry: &Registry, log_scale: bool) -> Result<Self> {
         let [width, height] = trace.grid;
         let field = trace
-            .field
-            .build()
-            .map_err(|e| Error::Plot(format!("the trace's field: {e}")))?;
+            .build_field(registry)
+            .map_err(|e| Error::Plot(e.to_string()))?;
         let rates: Vec<f64> = (0..width * height)
             .map(|i| field.rate(trace.source, Cell::new(i % width, i / width)))
             .collect();
@@ -414,15 +414,17 @@ fn draw<DB: DrawingBackend>(
 }
 
 /// Draws `series` over the field of the first one's source into `PREFIX.svg` and
-/// `PREFIX.png` (the suffixes appended to `prefix`); returns the two paths.
+/// `PREFIX.png` (the suffixes appended to `prefix`); returns the two paths. The field is
+/// built again from the trace by the `registry` entry it names.
 ///
 /// # Errors
-/// No series, series of different grids, fields or sources, or a file that cannot be
-/// written.
+/// No series, series of different grids, fields or sources, a field the registry cannot
+/// build, or a file that cannot be written.
 pub fn plot_traces(
     series: &[PlotSeries],
     options: &PlotOptions,
     prefix: &Path,
+    registry: &Registry,
 ) -> Result<(PathBuf, PathBuf)> {
     let Some(first) = series.first() else {
         return Err(Error::Plot("nothing to plot".into()));
@@ -445,7 +447,7 @@ pub fn plot_traces(
         }
     }
     register_fonts();
-    let map = FieldMap::new(&first.trace, options.log_scale)?;
+    let map = FieldMap::new(&first.trace, registry, options.log_scale)?;
     let title = options
         .title
         .clone()
