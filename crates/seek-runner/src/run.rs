@@ -192,7 +192,7 @@ pub fn run_job(experiment: &Experiment, job: Job) -> Result<EpisodeRecord> {
             scenario: variant.label.clone(),
             policy: policy.name.clone(),
             episode: job.episode,
-            cause,
+            cause: Box::new(cause),
         },
     )?;
     Ok(EpisodeRecord::new(
@@ -313,13 +313,12 @@ pub fn run_experiment(
 
 #[cfg(test)]
 mod tests {
-    use serde::Deserialize;
+    use serde::{Deserialize, Serialize};
 
     use seek_core::Cell;
     use seek_policy::{Plan, Policy, SearchState};
 
     use super::*;
-    use crate::registry::build_from;
     use crate::{Overrides, Registry, parse_experiment};
 
     /// Goes east, three steps per measurement.
@@ -340,13 +339,13 @@ mod tests {
         }
     }
 
-    #[derive(Deserialize)]
+    #[derive(Serialize, Deserialize)]
     #[serde(deny_unknown_fields)]
     struct NoParams {}
 
     fn east() -> Registry {
-        Registry::empty().with("east", |t| {
-            build_from(t, |_: NoParams| Ok::<_, String>(East))
+        Registry::standard().with_policy("east", "goes east", |_: NoParams, _: &Registry| {
+            Ok(Box::new(East) as Box<dyn Policy>)
         })
     }
 
