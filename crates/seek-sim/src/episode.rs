@@ -51,6 +51,9 @@ pub trait Observer {
     fn on_plan(&mut self, _plan: &Plan) {}
     /// The robot stepped into `cell`.
     fn on_step(&mut self, _time: f64, _cell: Cell, _found: bool) {}
+    /// A visit to `cell` did not find the source, and the search-theory update took its
+    /// probability from `prior` to `posterior.prob(cell)`.
+    fn on_absence(&mut self, _cell: Cell, _prior: f64, _posterior: &Posterior) {}
 }
 
 /// The observer that watches nothing.
@@ -200,7 +203,9 @@ pub fn run_episode_observed(
             if found {
                 break 'episode true;
             }
+            let prior = posterior.prob(robot);
             posterior.observe_absence(robot, scenario.detection)?;
+            observer.on_absence(robot, prior, &posterior);
             if elapsed >= scenario.max_time || steps >= scenario.max_steps {
                 break 'episode false;
             }

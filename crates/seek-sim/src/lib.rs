@@ -54,6 +54,7 @@
 
 mod episode;
 mod error;
+pub mod frame;
 mod initial;
 mod scenario;
 mod seeds;
@@ -61,6 +62,7 @@ mod trace;
 
 pub use episode::{EpisodeResult, Observer, run_episode, run_episode_observed};
 pub use error::{Error, Result};
+pub use frame::CompactPosterior;
 pub use initial::positive_first_hit_distribution;
 pub use scenario::{InitialMeasurement, Placement, Scenario, ScenarioBuilder, SourcePlacement};
 pub use seeds::{EpisodeSeeds, stream_seed};

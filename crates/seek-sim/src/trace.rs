@@ -7,6 +7,7 @@ use seek_core::Cell;
 use seek_policy::Plan;
 
 use crate::episode::Observer;
+use crate::frame::CompactPosterior;
 
 /// One event of an episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,6 +53,26 @@ pub enum TraceEvent {
         /// The probabilities.
         probs: Vec<f64>,
     },
+    /// The posterior after a measurement, compactly (16 bits per cell, for viewers).
+    Frame {
+        /// Number of measurements so far (this frame follows the measurement of that
+        /// number).
+        measurements: usize,
+        /// Simulated time, seconds (that of the measurement).
+        time: f64,
+        /// The probabilities.
+        posterior: CompactPosterior,
+    },
+    /// A visit that did not find the source: the search-theory update was applied at
+    /// `cell` (it follows the visit's `step`).
+    Absence {
+        /// The cell visited.
+        cell: Cell,
+        /// Its probability before the visit.
+        prior: f64,
+        /// Its probability after (0 when detection is certain).
+        posterior: f64,
+    },
 }
 
 /// The record of one episode.
@@ -94,12 +115,14 @@ impl Trace {
 }
 
 /// An [`Observer`] that records a [`Trace`], with a posterior snapshot every
-/// `snapshot_every` measurements (0: none).
+/// `snapshot_every` measurements (0: none) and, with [`with_frames`](Self::with_frames), a
+/// compact posterior frame every so many.
 #[derive(Debug, Clone, Default)]
 pub struct TraceRecorder {
     /// The trace so far.
     pub trace: Trace,
     snapshot_every: usize,
+    frame_every: usize,
     measurements: usize,
 }
 
@@ -111,6 +134,14 @@ impl TraceRecorder {
             snapshot_every,
             ..Self::default()
         }
+    }
+
+    /// Also records a [`CompactPosterior`] frame every `every` measurements (0: never): after
+    /// measurements 1, 1 + every, 1 + 2 every, ...
+    #[must_use]
+    pub fn with_frames(mut self, every: usize) -> Self {
+        self.frame_every = every;
+        self
     }
 }
 
@@ -137,6 +168,13 @@ impl Observer for TraceRecorder {
                 probs: posterior.to_vec(),
             });
         }
+        if self.frame_every > 0 && (self.measurements - 1) % self.frame_every == 0 {
+            self.trace.events.push(TraceEvent::Frame {
+                measurements: self.measurements,
+                time,
+                posterior: CompactPosterior::encode(&posterior.to_vec()),
+            });
+        }
     }
 
     fn on_plan(&mut self, plan: &Plan) {
@@ -152,5 +190,13 @@ impl Observer for TraceRecorder {
         self.trace
             .events
             .push(TraceEvent::Step { time, cell, found });
+    }
+
+    fn on_absence(&mut self, cell: Cell, prior: f64, posterior: &Posterior) {
+        self.trace.events.push(TraceEvent::Absence {
+            cell,
+            prior,
+            posterior: posterior.prob(cell),
+        });
     }
 }
