@@ -84,6 +84,14 @@ pub enum Error {
         /// The simulator's error.
         source: seek_sim::Error,
     },
+    /// A trace file that cannot be read, or cannot be shown (no posterior frames).
+    #[error("{}: {message}", path.display())]
+    Trace {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// A figure that could not be drawn.
     #[error("plot: {0}")]
     Plot(String),

@@ -9,6 +9,8 @@
 //! - [`merge`]: joining shards; [`summary`]: means and 95% confidence intervals;
 //!   [`files`]: the run folder and its atomic writes.
 //! - [`trace`] and [`plot`]: one episode in full, and trajectories drawn over the field.
+//! - [`timeline`], [`animate`] and [`view`]: a traced search as it unfolds, as a GIF and as
+//!   one self-contained HTML viewer.
 //!
 //! # Example
 //! ```
@@ -42,6 +44,7 @@
 //! # Ok::<(), seek_runner::Error>(())
 //! ```
 
+pub mod animate;
 pub mod config;
 mod error;
 mod experiment;
@@ -52,7 +55,9 @@ mod record;
 pub mod registry;
 pub mod run;
 pub mod summary;
+pub mod timeline;
 pub mod trace;
+pub mod view;
 
 pub use config::{Overrides, load_experiment, parse_experiment};
 pub use error::{ConfigError, Error, Result};
@@ -62,4 +67,4 @@ pub use record::EpisodeRecord;
 pub use registry::Registry;
 pub use run::{Progress, RunOptions, RunReport, Shard, run_experiment};
 pub use summary::Summary;
-pub use trace::{TraceFile, trace_episode};
+pub use trace::{TRACE_FORMAT, TraceFile, load_trace, trace_episode, trace_episode_with_frames};

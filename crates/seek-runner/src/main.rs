@@ -12,11 +12,13 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use seek_runner::animate::{AnimateOptions, AnimationSeries};
 use seek_runner::plot::{PALETTE, PlotOptions, PlotSeries, parse_colour, plot_traces};
+use seek_runner::timeline::Timeline;
 use seek_runner::trace::find_trace_job;
 use seek_runner::{
     EpisodeRecord, Overrides, Progress, Registry, RunOptions, Shard, TraceFile, load_experiment,
-    merge_runs, run_experiment, trace_episode,
+    load_trace, merge_runs, run_experiment, trace_episode_with_frames,
 };
 
 /// Bayesian source seeking experiments.
@@ -43,6 +45,10 @@ enum Command {
     Plot(PlotArgs),
     /// Validate a configuration and list its scenarios and policies.
     Check(CheckArgs),
+    /// Animate traces side by side as a GIF: posterior, path, measurements, plan, entropy.
+    Animate(AnimateArgs),
+    /// Write one self-contained HTML viewer of a trace (time slider, play, hover).
+    View(ViewArgs),
 }
 
 #[derive(Debug, Args)]
@@ -102,9 +108,13 @@ struct TraceArgs {
     /// The scenario's label (needed when the configuration has a sweep).
     #[arg(long, value_name = "LABEL")]
     scenario: Option<String>,
-    /// A posterior snapshot every K measurements (default: none).
+    /// A posterior snapshot every K measurements, full f64 (default: none).
     #[arg(long, value_name = "K", default_value_t = 0)]
     snapshots: usize,
+    /// A compact posterior frame (16 bits per cell) every K measurements, for `seek
+    /// animate` and `seek view` (0: none).
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    frames: usize,
     /// Master seed, instead of the configuration's.
     #[arg(long, value_name = "S")]
     seed: Option<u64>,
@@ -138,6 +148,46 @@ struct PlotArgs {
     /// Colour the field by R instead of log10 R.
     #[arg(long)]
     linear: bool,
+}
+
+#[derive(Debug, Args)]
+struct AnimateArgs {
+    /// Trace files written by `seek trace --frames K`, shown side by side on one clock.
+    #[arg(required = true)]
+    traces: Vec<PathBuf>,
+    /// The GIF to write.
+    #[arg(long, value_name = "FILE.gif")]
+    out: PathBuf,
+    /// Panel title of each trace, in order (default: the policy).
+    #[arg(long, value_name = "LABEL")]
+    label: Vec<String>,
+    /// Colour of each trace, in order: a name or #rrggbb (default: red, green, ...).
+    #[arg(long = "color", alias = "colour", value_name = "COLOR")]
+    color: Vec<String>,
+    /// At most N pictures: one per decision when there are fewer, else evenly spaced in time.
+    #[arg(long, value_name = "N", default_value_t = 120, value_parser = at_least_one)]
+    max_frames: usize,
+    /// Milliseconds per picture.
+    #[arg(long, value_name = "MS", default_value_t = 100)]
+    frame_ms: u32,
+    /// Also write the last picture (or the one at --png-time) as PNG.
+    #[arg(long, value_name = "FILE.png")]
+    png: Option<PathBuf>,
+    /// The simulated time of the --png picture, seconds (default: the end).
+    #[arg(long, value_name = "SECONDS")]
+    png_time: Option<f64>,
+}
+
+#[derive(Debug, Args)]
+struct ViewArgs {
+    /// A trace written by `seek trace --frames K`.
+    trace: PathBuf,
+    /// The HTML file to write.
+    #[arg(long, value_name = "FILE.html")]
+    out: PathBuf,
+    /// The page's title (default: the experiment, scenario, policy and episode).
+    #[arg(long)]
+    title: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -272,7 +322,7 @@ fn trace(args: TraceArgs) -> Result<()> {
         &args.policy,
         args.episode,
     )?;
-    let trace = trace_episode(&experiment, job, args.snapshots)?;
+    let trace = trace_episode_with_frames(&experiment, job, args.snapshots, args.frames)?;
     let mut json = serde_json::to_string(&trace)?;
     json.push('\n');
     let path = args.out.unwrap_or_else(|| {
@@ -354,6 +404,75 @@ fn plot(args: PlotArgs) -> Result<()> {
     Ok(())
 }
 
+fn animate(args: AnimateArgs) -> Result<()> {
+    if args.label.len() > args.traces.len() || args.color.len() > args.traces.len() {
+        bail!(
+            "{} traces but {} --label and {} --color: at most one of each per trace",
+            args.traces.len(),
+            args.label.len(),
+            args.color.len()
+        );
+    }
+    let mut series = Vec::with_capacity(args.traces.len());
+    for (i, path) in args.traces.iter().enumerate() {
+        let trace = load_trace(path)?;
+        let colour = match args.color.get(i) {
+            Some(c) => parse_colour(c).with_context(|| {
+                format!("--color {c}: not a colour (a name such as red or green, or #rrggbb)")
+            })?,
+            None => PALETTE[i % PALETTE.len()],
+        };
+        series.push(AnimationSeries {
+            timeline: Timeline::from_trace(&trace, path)?,
+            label: args.label.get(i).cloned().unwrap_or(trace.policy),
+            colour,
+        });
+    }
+    let options = AnimateOptions {
+        max_frames: args.max_frames,
+        frame_ms: args.frame_ms,
+        ..AnimateOptions::default()
+    };
+    let clock = Instant::now();
+    let animation = seek_runner::animate::animate(&series, &options)?;
+    seek_runner::files::write_atomic(&args.out, &animation.bytes)?;
+    println!(
+        "animation: {} ({} pictures of {} x {}, {} kB, {:.1} s)",
+        args.out.display(),
+        animation.frames,
+        animation.size.0,
+        animation.size.1,
+        animation.bytes.len().div_ceil(1000),
+        clock.elapsed().as_secs_f64()
+    );
+    if let Some(png) = &args.png {
+        let t = args.png_time.unwrap_or(f64::INFINITY);
+        seek_runner::animate::write_picture(&series, t, png)?;
+        println!("picture: {}", png.display());
+    }
+    Ok(())
+}
+
+fn view(args: ViewArgs) -> Result<()> {
+    let trace = load_trace(&args.trace)?;
+    let timeline = Timeline::from_trace(&trace, &args.trace)?;
+    let title = args.title.unwrap_or_else(|| {
+        format!(
+            "{}: {}, {} episode {}",
+            trace.experiment, trace.scenario, trace.policy, trace.episode
+        )
+    });
+    let html = seek_runner::view::render_view(&timeline, &title)?;
+    seek_runner::files::write_atomic(&args.out, html.as_bytes())?;
+    println!(
+        "viewer: {} ({} kB, {} positions)",
+        args.out.display(),
+        html.len().div_ceil(1000),
+        timeline.decisions.len()
+    );
+    Ok(())
+}
+
 fn check(args: CheckArgs) -> Result<()> {
     let experiment = load_experiment(&args.config, Overrides::default(), &Registry::standard())?;
     let mut out = std::io::stdout().lock();
@@ -409,6 +528,8 @@ fn main() -> ExitCode {
         Command::Trace(a) => trace(a),
         Command::Plot(a) => plot(a),
         Command::Check(a) => check(a),
+        Command::Animate(a) => animate(a),
+        Command::View(a) => view(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

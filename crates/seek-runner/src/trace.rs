@@ -4,6 +4,8 @@
 //! episode): same streams, same result (the trace's `result` equals that line of
 //! `episodes.jsonl` but for `wall_us`).
 
+use std::path::Path;
+
 use serde::{Deserialize, Serialize};
 
 use seek_core::{Cell, Connectivity};
@@ -27,9 +29,20 @@ pub struct TraceMeasurement {
     pub entropy_bits: f64,
 }
 
+/// The trace format this version writes: 2 added compact posterior `frame` events,
+/// `absence` events and this field. Traces without the field are format 1 and load too.
+pub const TRACE_FORMAT: u32 = 2;
+
+fn format_one() -> u32 {
+    1
+}
+
 /// The JSON file `seek trace` writes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TraceFile {
+    /// The trace format ([`TRACE_FORMAT`] when written by this version; 1 when absent).
+    #[serde(default = "format_one")]
+    pub format: u32,
     /// The experiment's name.
     pub experiment: String,
     /// The scenario's label.
@@ -135,10 +148,25 @@ pub fn find_trace_job(
 /// # Errors
 /// [`Error::Episode`] if the episode fails.
 pub fn trace_episode(experiment: &Experiment, job: Job, snapshots: usize) -> Result<TraceFile> {
+    trace_episode_with_frames(experiment, job, snapshots, 0)
+}
+
+/// [`trace_episode`] with, in addition, a compact posterior frame (16 bits per cell, see
+/// [`seek_sim::frame`]) every `frames` measurements (0: none), for `seek animate` and
+/// `seek view`.
+///
+/// # Errors
+/// [`Error::Episode`] if the episode fails.
+pub fn trace_episode_with_frames(
+    experiment: &Experiment,
+    job: Job,
+    snapshots: usize,
+    frames: usize,
+) -> Result<TraceFile> {
     let variant = &experiment.variants[job.variant];
     let policy = &variant.policies[job.policy];
     let seeds = experiment.seeds(job);
-    let mut recorder = TraceRecorder::new(snapshots);
+    let mut recorder = TraceRecorder::new(snapshots).with_frames(frames);
     let result = run_episode_observed(
         &variant.scenario,
         policy.policy.as_ref(),
@@ -173,6 +201,7 @@ pub fn trace_episode(experiment: &Experiment, job: Job, snapshots: usize) -> Res
         .collect();
     let p = &variant.params;
     Ok(TraceFile {
+        format: TRACE_FORMAT,
         experiment: experiment.name.clone(),
         scenario: variant.label.clone(),
         policy: policy.name.clone(),
@@ -198,5 +227,48 @@ pub fn trace_episode(experiment: &Experiment, job: Job, snapshots: usize) -> Res
             &result,
         ),
         events: trace.events,
+    })
+}
+
+/// Reads a trace file written by `seek trace` (any format up to [`TRACE_FORMAT`]).
+///
+/// # Errors
+/// [`Error::Trace`] naming the file: it cannot be read, it is cut short, it is not a trace,
+/// or it was written by a later version (a format above [`TRACE_FORMAT`]).
+pub fn load_trace(path: &Path) -> Result<TraceFile> {
+    let bad = |message: String| Error::Trace {
+        path: path.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+        if e.is_eof() {
+            bad(format!(
+                "truncated: the JSON ends at line {} column {} before it is complete",
+                e.line(),
+                e.column()
+            ))
+        } else {
+            bad(format!("not a trace of seek trace (not JSON: {e})"))
+        }
+    })?;
+    let format = match value.get("format") {
+        None => 1,
+        Some(v) => v
+            .as_u64()
+            .and_then(|f| u32::try_from(f).ok())
+            .ok_or_else(|| bad(format!("format must be a whole number, got {v}")))?,
+    };
+    if !(1..=TRACE_FORMAT).contains(&format) {
+        return Err(bad(format!(
+            "trace format {format}, but this seek reads formats 1 to {TRACE_FORMAT} (written by another version of seek?)"
+        )));
+    }
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let at = e.path().to_string();
+        bad(format!(
+            "not a trace of seek trace format {format}: at {at}: {}",
+            e.inner()
+        ))
     })
 }

@@ -7,7 +7,7 @@
 //! PNG is the same on every machine; the SVG embeds the colour map as one PNG image (its
 //! text is SVG text, drawn by the viewer's sans-serif font).
 
-mod png;
+pub(crate) mod png;
 
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -106,7 +106,7 @@ const BLUES: [(u8, u8, u8); 9] = [
 ];
 
 /// The colour map at `t` in `[0, 1]`.
-fn blues(t: f64) -> RGBColor {
+pub(crate) fn blues(t: f64) -> RGBColor {
     let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
     let x = t * (BLUES.len() - 1) as f64;
     let i = (x.floor() as usize).min(BLUES.len() - 2);
@@ -116,7 +116,7 @@ fn blues(t: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-fn register_fonts() {
+pub(crate) fn register_fonts() {
     static FONTS: Once = Once::new();
     FONTS.call_once(|| {
         // The embedded fonts are valid TrueType files: registration cannot fail.
@@ -187,7 +187,7 @@ impl FieldMap {
     }
 }
 
-fn plot_error<E: std::fmt::Display>(e: E) -> Error {
+pub(crate) fn plot_error<E: std::fmt::Display>(e: E) -> Error {
     Error::Plot(e.to_string())
 }
 
@@ -220,7 +220,7 @@ fn emptiest_corner(series: &[PlotSeries], w: usize, h: usize) -> SeriesLabelPosi
 }
 
 /// A five-pointed star of outer radius `r` pixels, centred on the origin.
-fn star(r: f64) -> Vec<(i32, i32)> {
+pub(crate) fn star(r: f64) -> Vec<(i32, i32)> {
     (0..10)
         .map(|k| {
             let radius = if k % 2 == 0 { r } else { r * 0.45 };
