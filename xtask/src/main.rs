@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! cargo xtask table1 [--extended] [--check]   docs/results/table1{,-extended}.{md,csv}
-//! cargo xtask figure1 [--check]               docs/results/figure1-*.{svg,png}
+//! cargo xtask figure1 [--check]               docs/results/figure1-*.{svg,png}, search-with-wind.gif
 //! cargo xtask isotropic [--check]             docs/results/isotropic-steps.{md,csv}
 //! cargo xtask reproduce [--check]             all three but the extended table
 //! ```

@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::fs;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail, ensure};
 use serde_json::Value;
@@ -424,7 +424,8 @@ pub(crate) fn table(ws: &Workspace, extended: bool) -> Result<Vec<Output>> {
 }
 
 /// Fig. 1: per scenario, episode 0 of BLMPC (red) and of expected rate (green) over the
-/// mean hit-rate field, as SVG and PNG.
+/// mean hit-rate field, as SVG and PNG; and, for the scenario with wind, the same two
+/// searches unfolding side by side as a GIF.
 pub(crate) fn figure(ws: &Workspace) -> Result<Vec<Output>> {
     let scratch = ws.scratch("figure1")?;
     let mut outputs = Vec::new();
@@ -477,6 +478,40 @@ pub(crate) fn figure(ws: &Workspace) -> Result<Vec<Output>> {
                 bytes: fs::read(&path).with_context(|| format!("reading {}", path.display()))?,
             });
         }
+        if label == ANIMATED {
+            outputs.push(animation(ws, &scratch, label, &traces)?);
+        }
     }
     Ok(outputs)
+}
+
+/// The scenario whose two searches the README shows unfolding.
+const ANIMATED: &str = "with-wind";
+
+/// The two traces of `label` animated side by side on one clock:
+/// `docs/results/search-LABEL.gif`.
+fn animation(ws: &Workspace, scratch: &Path, label: &str, traces: &[String]) -> Result<Output> {
+    let gif = scratch.join(format!("search-{label}.gif"));
+    let gif_str = gif.to_str().context("scratch path is not UTF-8")?;
+    ws.seek(&[
+        "animate",
+        &traces[0],
+        &traces[1],
+        "--label",
+        "BLMPC (process-aware)",
+        "--label",
+        "Expected rate",
+        "--color",
+        "red",
+        "--color",
+        "green",
+        "--max-frames",
+        "100",
+        "--out",
+        gif_str,
+    ])?;
+    Ok(Output {
+        path: PathBuf::from(format!("docs/results/search-{label}.gif")),
+        bytes: fs::read(&gif).with_context(|| format!("reading {}", gif.display()))?,
+    })
 }
