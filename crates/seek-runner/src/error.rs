@@ -89,6 +89,14 @@ pub enum Error {
         /// expectation it is the largest variant by far).
         cause: Box<seek_sim::Error>,
     },
+    /// A trace file that cannot be read, or cannot be shown (no posterior frames).
+    #[error("{}: {message}", path.display())]
+    Trace {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// A figure that could not be drawn.
     #[error("plot: {0}")]
     Plot(String),

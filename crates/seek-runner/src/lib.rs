@@ -12,6 +12,8 @@
 //! - [`merge`]: joining shards; [`summary`]: means and 95% confidence intervals;
 //!   [`files`]: the run folder and its atomic writes; [`lock`]: one writer per run folder.
 //! - [`trace`] and [`plot`]: one episode in full, and trajectories drawn over the field.
+//! - [`timeline`], [`animate`] and [`view`]: a traced search as it unfolds, as a GIF and as
+//!   one self-contained HTML viewer.
 //!
 //! # Where it sits
 //! Below: every other crate of `seek`: the policies of [`seek-plan`](seek_plan) and
@@ -54,6 +56,7 @@
 //! # Ok::<(), seek_runner::Error>(())
 //! ```
 
+pub mod animate;
 pub mod cli;
 pub mod config;
 mod error;
@@ -66,7 +69,9 @@ mod record;
 pub mod registry;
 pub mod run;
 pub mod summary;
+pub mod timeline;
 pub mod trace;
+pub mod view;
 
 pub use config::{ModelSpec, Overrides, load_experiment, parse_experiment};
 pub use error::{ConfigError, Error, Result};
@@ -76,7 +81,7 @@ pub use record::EpisodeRecord;
 pub use registry::Registry;
 pub use run::{Progress, RunOptions, RunReport, Shard, run_experiment};
 pub use summary::Summary;
-pub use trace::{TraceFile, trace_episode};
+pub use trace::{TRACE_FORMAT, TraceFile, load_trace, trace_episode, trace_episode_with_frames};
 
 // The README's example runs with the doc tests, so the registry page cannot drift.
 #[cfg(doctest)]

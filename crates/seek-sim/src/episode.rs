@@ -59,6 +59,9 @@ pub trait Observer {
     fn on_plan(&mut self, _plan: &Plan) {}
     /// The robot stepped into `cell`.
     fn on_step(&mut self, _time: f64, _cell: Cell, _found: bool) {}
+    /// A visit to `cell` did not find the source, and the search-theory update took its
+    /// probability from `prior` to `posterior.prob(cell)`.
+    fn on_absence(&mut self, _cell: Cell, _prior: f64, _posterior: &Posterior) {}
 }
 
 /// The observer that watches nothing.
@@ -400,7 +403,9 @@ impl Episode {
                 self.status = Status::Found;
                 return Ok(());
             }
+            let prior = self.posterior.prob(next);
             self.posterior.observe_absence(next, detection)?;
+            observer.on_absence(next, prior, &self.posterior);
             if self.elapsed >= max_time || self.steps >= max_steps {
                 self.status = Status::OutOfTime;
                 return Ok(());
