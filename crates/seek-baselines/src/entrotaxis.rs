@@ -3,6 +3,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use seek_core::math;
 use seek_policy::{Plan, Policy, SearchState};
 
 use crate::choice::{DEFAULT_TIE_TOLERANCE, best_step, check_tie_tolerance};
@@ -77,7 +78,7 @@ impl Entrotaxis {
             .predictive()
             .iter()
             .filter(|&&p| p > 0.0)
-            .map(|&p| -p * p.ln())
+            .map(|&p| -p * math::ln(p))
             .sum();
         -h
     }

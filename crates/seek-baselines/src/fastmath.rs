@@ -62,6 +62,10 @@ pub(crate) fn x_ln_x_into(x: &[f64], out: &mut [f64]) {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the platform's libm as an independent reference"
+)]
 mod tests {
     use super::*;
 

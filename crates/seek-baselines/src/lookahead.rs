@@ -66,7 +66,7 @@ use std::cell::OnceCell;
 use pulp::{Simd, WithSimd};
 use seek_bayes::kernels::{Engine, LANES};
 use seek_bayes::{GridRows, OUTCOME_TAIL, ObservationModel, Posterior, Result};
-use seek_core::Cell;
+use seek_core::{Cell, math};
 
 use crate::fastmath::x_ln_x_into;
 
@@ -538,13 +538,13 @@ impl Outcome {
             return 0.0;
         }
         let a = self.rest.s0 / s0;
-        let mut h = a * s0.ln() - (self.rest.s1 + self.rest.s2) / s0;
+        let mut h = a * math::ln(s0) - (self.rest.s1 + self.rest.s2) / s0;
         if self.own > 0.0 {
             let b = self.own / s0;
             let ln_b = if b < 0.5 {
-                (self.own_s1 + self.own_s2) / self.own - s0.ln()
+                (self.own_s1 + self.own_s2) / self.own - math::ln(s0)
             } else {
-                (-a).ln_1p()
+                math::ln_1p(-a)
             };
             h -= b * ln_b;
         }
@@ -577,7 +577,7 @@ struct Run {
 
 /// `x ln x`, `0` at `0`.
 fn xlnx(x: f64) -> f64 {
-    if x > 0.0 { x * x.ln() } else { 0.0 }
+    if x > 0.0 { x * math::ln(x) } else { 0.0 }
 }
 
 impl<'a> Lookahead<'a> {
@@ -809,9 +809,9 @@ impl<'a> Lookahead<'a> {
                     }
                     let (own, own_s1, own_s2) = if run.keep > 0.0 {
                         let ln_l = sensor.log_likelihood(z, own_rates[i]);
-                        let own = run.keep * ln_l.exp();
+                        let own = run.keep * math::exp(ln_l);
                         if own > 0.0 && S2 {
-                            (own, own * run.keep.ln(), own * ln_l)
+                            (own, own * math::ln(run.keep), own * ln_l)
                         } else {
                             (own, 0.0, 0.0)
                         }

@@ -3,6 +3,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use seek_core::math;
 use seek_policy::{Plan, Policy, SearchState};
 
 use crate::choice::{DEFAULT_TIE_TOLERANCE, best_step, check_tie_tolerance};
@@ -43,8 +44,8 @@ impl SpaceAwareInfotaxisParams {
 /// on the candidate itself, and never negative for a belief).
 #[must_use]
 pub fn space_aware_value(d: f64, h_bits: f64) -> f64 {
-    let v = d + (h_bits - 1.0).exp2() - 0.5;
-    if v > 0.0 { v.log2() } else { v }
+    let v = d + math::exp2(h_bits - 1.0) - 0.5;
+    if v > 0.0 { math::log2(v) } else { v }
 }
 
 /// Moves to the candidate `x'` that minimises (SPEC section 6)

@@ -3,6 +3,11 @@
 //! infotaxis, entrotaxis and space-aware infotaxis objectives equal the ones computed by
 //! updating a cloned posterior for each outcome, to 1e-10.
 
+#![allow(
+    clippy::disallowed_methods,
+    reason = "the platform's libm as an independent reference"
+)]
+
 mod common;
 
 use std::sync::Arc;

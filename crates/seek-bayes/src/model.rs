@@ -2,7 +2,7 @@
 
 use std::sync::{Arc, OnceLock};
 
-use seek_core::{Cell, Grid};
+use seek_core::{Cell, Grid, math};
 use seek_field::{Field, Sensor};
 
 use crate::fft::FftConvolver;
@@ -295,7 +295,7 @@ impl ObservationModel {
 fn entropy_term(sensor: &dyn Sensor, z: u32, rate: f64) -> f64 {
     let ln_p = sensor.log_likelihood(z, rate);
     if ln_p > f64::NEG_INFINITY {
-        ln_p.exp() * ln_p
+        math::exp(ln_p) * ln_p
     } else {
         0.0
     }

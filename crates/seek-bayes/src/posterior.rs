@@ -2,7 +2,7 @@
 
 use faer::MatRef;
 use rand::{Rng, RngExt};
-use seek_core::{Cell, Grid};
+use seek_core::{Cell, Grid, math};
 
 use crate::kernels::{
     Engine, MulAssignRows, ScaleInPlace, dot, mul_into_sum, scale_in_place, scale_into,
@@ -232,7 +232,7 @@ impl Posterior {
             v: &mut self.probs,
             s: 1.0 / evidence,
         });
-        evidence.ln()
+        math::ln(evidence)
     }
 
     /// Eq. (9) through the scratch space: one pass writes the unnormalised product there and
@@ -257,7 +257,7 @@ impl Posterior {
             scale_into(&scratch, 1.0 / evidence, &mut self.probs);
         }
         self.scratch = scratch;
-        safe.then(|| evidence.ln())
+        safe.then(|| math::ln(evidence))
     }
 
     /// Eq. (9) with log-likelihoods: `pi ~ exp(ln pi + ln p - max)`.
@@ -277,7 +277,7 @@ impl Posterior {
                 .zip(log_likelihood.row(y))
             {
                 if p > 0.0 && ll > f64::NEG_INFINITY {
-                    *slot = p.ln() + ll;
+                    *slot = math::ln(p) + ll;
                     max = max.max(*slot);
                 }
             }
@@ -285,12 +285,12 @@ impl Posterior {
         if !max.is_finite() {
             return Err(Error::ImpossibleMeasurement { z, at });
         }
-        let total: f64 = log_post.iter().map(|&v| (v - max).exp()).sum();
+        let total: f64 = log_post.iter().map(|&v| math::exp(v - max)).sum();
         for (p, &v) in self.probs.iter_mut().zip(&log_post) {
-            *p = (v - max).exp();
+            *p = math::exp(v - max);
         }
         scale_in_place(&mut self.probs, 1.0 / total);
-        Ok(max + total.ln())
+        Ok(max + math::ln(total))
     }
 
     /// `sum_theta pi(theta) f(theta)` for a grid-shaped `f`.
@@ -338,7 +338,7 @@ impl Posterior {
         for y in 0..self.grid.height() {
             for &p in self.row(y) {
                 if p > 0.0 {
-                    h -= p * p.ln();
+                    h -= p * math::ln(p);
                 }
             }
         }
@@ -367,14 +367,14 @@ impl Posterior {
         model.check_outcome(z)?;
         let direct = self.weighted_sum(&model.likelihoods(z, at));
         if direct > MIN_LINEAR_EVIDENCE {
-            return Ok(direct.ln());
+            return Ok(math::ln(direct));
         }
         let ll = model.log_likelihoods(z, at);
         let mut max = f64::NEG_INFINITY;
         for y in 0..self.grid.height() {
             for (&p, &l) in self.row(y).iter().zip(ll.row(y)) {
                 if p > 0.0 {
-                    max = max.max(p.ln() + l);
+                    max = max.max(math::ln(p) + l);
                 }
             }
         }
@@ -385,11 +385,11 @@ impl Posterior {
         for y in 0..self.grid.height() {
             for (&p, &l) in self.row(y).iter().zip(ll.row(y)) {
                 if p > 0.0 {
-                    total += (p.ln() + l - max).exp();
+                    total += math::exp(math::ln(p) + l - max);
                 }
             }
         }
-        Ok(max + total.ln())
+        Ok(max + math::ln(total))
     }
 
     /// The marginal likelihood `p_hat(z | at) = sum_theta pi(theta) p_theta(z | at)` (Lemma 1).
@@ -397,7 +397,7 @@ impl Posterior {
     /// # Errors
     /// As [`Posterior::log_marginal_likelihood`].
     pub fn marginal_likelihood(&self, model: &ObservationModel, at: Cell, z: u32) -> Result<f64> {
-        Ok(self.log_marginal_likelihood(model, at, z)?.exp())
+        Ok(math::exp(self.log_marginal_likelihood(model, at, z)?))
     }
 
     /// The predictive distribution `p_hat(. | at)` over outcomes

@@ -1,5 +1,10 @@
 //! Unit-level checks of the estimator against hand computations.
 
+#![allow(
+    clippy::disallowed_methods,
+    reason = "the platform's libm as an independent reference"
+)]
+
 use std::sync::Arc;
 
 use seek_bayes::{Error, GridMap, ObservationModel, Posterior};

@@ -20,6 +20,7 @@
 
 mod error;
 mod grid;
+pub mod math;
 mod motion;
 mod visits;
 

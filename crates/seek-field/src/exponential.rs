@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use seek_core::Cell;
+use seek_core::{Cell, math};
 
 use crate::error::positive;
 use crate::{Field, Result};
@@ -65,7 +65,7 @@ impl Exponential {
     #[must_use]
     pub fn rate_offset(&self, dx: i64, dy: i64) -> f64 {
         let d = ((dx * dx + dy * dy) as f64).sqrt();
-        self.params.release_rate * (-d / self.params.length).exp()
+        self.params.release_rate * math::exp(-d / self.params.length)
     }
 }
 
@@ -81,6 +81,10 @@ impl Field for Exponential {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the platform's libm as an independent reference"
+)]
 mod tests {
     use super::*;
 

@@ -37,6 +37,7 @@ mod exponential;
 mod field;
 mod plume;
 mod poisson;
+mod sample;
 mod sensor;
 mod spec;
 

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use seek_core::Cell;
+use seek_core::{Cell, math};
 
 use crate::error::{finite, positive};
 use crate::{Error, Field, Result, bessel_k0};
@@ -102,7 +102,7 @@ impl PlumeParams {
         Ok(Plume {
             params: self,
             gamma,
-            prefactor: release_rate / (gamma / sensor_size).ln(),
+            prefactor: release_rate / math::ln(gamma / sensor_size),
             drift: [wind[0] / (2.0 * diffusivity), wind[1] / (2.0 * diffusivity)],
         })
     }
@@ -145,7 +145,7 @@ impl Plume {
         } else {
             (dx * dx + dy * dy).sqrt()
         };
-        let advection = (-(dx * self.drift[0] + dy * self.drift[1])).exp();
+        let advection = math::exp(-(dx * self.drift[0] + dy * self.drift[1]));
         self.prefactor * advection * bessel_k0(distance / self.gamma)
     }
 }
@@ -162,6 +162,10 @@ impl Field for Plume {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the platform's libm as an independent reference"
+)]
 mod tests {
     use super::*;
 

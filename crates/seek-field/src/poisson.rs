@@ -2,6 +2,8 @@
 
 use std::sync::OnceLock;
 
+use seek_core::math;
+
 /// Largest `n` whose `ln(n!)` comes from the exact product table.
 const TABLE_MAX: usize = 170;
 
@@ -12,7 +14,7 @@ fn table() -> &'static [f64; TABLE_MAX + 1] {
         let mut factorial = 1.0_f64;
         for (n, slot) in t.iter_mut().enumerate().skip(1) {
             factorial *= n as f64;
-            *slot = factorial.ln();
+            *slot = math::ln(factorial);
         }
         t
     })
@@ -30,7 +32,7 @@ pub fn ln_factorial(n: u32) -> f64 {
     let inv = 1.0 / n;
     let inv2 = inv * inv;
     let series = inv * (1.0 / 12.0 - inv2 * (1.0 / 360.0 - inv2 / 1260.0));
-    n * n.ln() - n + 0.5 * (2.0 * std::f64::consts::PI * n).ln() + series
+    n * math::ln(n) - n + 0.5 * math::ln(2.0 * std::f64::consts::PI * n) + series
 }
 
 /// `ln P(Z = z)` for `Z ~ Poisson(mean)`: `z ln(mean) - mean - ln(z!)`, exact in log space
@@ -40,7 +42,7 @@ pub fn poisson_log_pmf(z: u32, mean: f64) -> f64 {
     if mean <= 0.0 {
         return if z == 0 { 0.0 } else { f64::NEG_INFINITY };
     }
-    f64::from(z) * mean.ln() - mean - ln_factorial(z)
+    f64::from(z) * math::ln(mean) - mean - ln_factorial(z)
 }
 
 /// `ln P(Z >= k)` for `Z ~ Poisson(mean)`, accurate in both tails.
@@ -65,14 +67,18 @@ pub fn poisson_tail_log(k: u32, mean: f64) -> f64 {
             sum += term;
             i += 1.0;
         }
-        poisson_log_pmf(k, mean) + sum.ln()
+        poisson_log_pmf(k, mean) + math::ln(sum)
     } else {
-        let lower: f64 = (0..k).map(|j| poisson_log_pmf(j, mean).exp()).sum();
-        (-lower).ln_1p()
+        let lower: f64 = (0..k).map(|j| math::exp(poisson_log_pmf(j, mean))).sum();
+        math::ln_1p(-lower)
     }
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the platform's libm as an independent reference"
+)]
 mod tests {
     use super::*;
 

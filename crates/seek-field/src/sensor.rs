@@ -3,10 +3,11 @@
 use std::fmt::Debug;
 
 use rand::Rng;
-use rand_distr::{Distribution, Poisson};
+use seek_core::math;
 
 use crate::error::positive;
 use crate::poisson::{poisson_log_pmf, poisson_tail_log};
+use crate::sample::poisson_sample;
 use crate::{Error, Result};
 
 /// A sensor: the distribution of a measurement `z` taken for `dt` seconds in a field of
@@ -33,24 +34,7 @@ pub trait Sensor: Send + Sync + Debug {
 
     /// `p(z | rate)`.
     fn likelihood(&self, z: u32, rate: f64) -> f64 {
-        self.log_likelihood(z, rate).exp()
-    }
-}
-
-fn poisson_sample(mean: f64, rng: &mut dyn Rng) -> u32 {
-    if !(mean > 0.0) {
-        return 0;
-    }
-    match Poisson::new(mean) {
-        Ok(d) => {
-            let z: f64 = d.sample(rng);
-            if z >= f64::from(u32::MAX) {
-                u32::MAX
-            } else {
-                z as u32
-            }
-        }
-        Err(_) => u32::MAX,
+        math::exp(self.log_likelihood(z, rate))
     }
 }
 
@@ -91,7 +75,7 @@ impl Sensor for PoissonSensor {
 
     fn outcome_count(&self, max_rate: f64, tail: f64) -> u32 {
         let mean = max_rate * self.dt;
-        let tail = tail.max(f64::MIN_POSITIVE).ln();
+        let tail = math::ln(tail.max(f64::MIN_POSITIVE));
         // P(Z >= n) falls with n; start at the mean and walk up.
         let mut n = mean.floor().max(0.0) as u32 + 1;
         while poisson_tail_log(n, mean) > tail {
@@ -132,7 +116,7 @@ impl Sensor for BinarySensor {
         let mean = rate * self.dt;
         match z {
             0 => -mean,
-            1 if mean > 0.0 => (-(-mean).exp_m1()).ln(),
+            1 if mean > 0.0 => math::ln(-math::exp_m1(-mean)),
             _ => f64::NEG_INFINITY,
         }
     }
@@ -201,6 +185,10 @@ impl Sensor for TruncatedSensor {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the platform's libm as an independent reference"
+)]
 mod tests {
     use rand::SeedableRng;
     use rand_pcg::Pcg64Mcg;

@@ -125,6 +125,10 @@ pub fn steps_within_budget(costs: Costs, budget_left: Option<f64>) -> Result<usi
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the platform's libm as an independent reference"
+)]
 mod tests {
     use super::*;
 

@@ -8,6 +8,7 @@
 
 use std::fmt::Write as _;
 
+use seek_core::math;
 use serde_json::{Map, Value};
 
 use crate::experiment::Layout;
@@ -28,7 +29,7 @@ pub fn student_t_975(df: f64) -> f64 {
             break;
         }
         let f = puruspe::betai(a, b, x) - p;
-        let d = ((a - 1.0) * x.ln() + (b - 1.0) * (1.0 - x).ln() - ln_beta).exp();
+        let d = math::exp((a - 1.0) * math::ln(x) + (b - 1.0) * math::ln(1.0 - x) - ln_beta);
         if !(d > 0.0) {
             break;
         }

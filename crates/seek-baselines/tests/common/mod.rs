@@ -1,6 +1,10 @@
 //! Shared fixtures of the integration tests: models for every sensor, search states, and
 //! brute-force objectives computed with the estimator's own update.
 
+#![allow(
+    clippy::disallowed_methods,
+    reason = "the platform's libm as an independent reference"
+)]
 #![allow(dead_code, unreachable_pub)]
 
 use std::sync::Arc;

@@ -17,7 +17,7 @@ use plotters::element::BitMapElement;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
-use seek_core::Cell;
+use seek_core::{Cell, math};
 
 use crate::trace::TraceFile;
 use crate::{Error, Result};
@@ -156,12 +156,12 @@ impl FieldMap {
                 .copied()
                 .filter(|&r| r > 0.0)
                 .fold(max, f64::min);
-            let hi = max.log10();
-            let lo = min_positive.log10().max(hi - 6.0);
+            let hi = math::log10(max);
+            let lo = math::log10(min_positive).max(hi - 6.0);
             let lo = if hi - lo < 1e-9 { hi - 1.0 } else { lo };
             let values = rates
                 .iter()
-                .map(|&r| if r > 0.0 { r.log10().max(lo) } else { lo })
+                .map(|&r| if r > 0.0 { math::log10(r).max(lo) } else { lo })
                 .collect();
             Ok(Self {
                 width,
@@ -226,8 +226,8 @@ fn star(r: f64) -> Vec<(i32, i32)> {
             let radius = if k % 2 == 0 { r } else { r * 0.45 };
             let a = std::f64::consts::FRAC_PI_2 + k as f64 * std::f64::consts::PI / 5.0;
             (
-                (radius * a.cos()).round() as i32,
-                (-radius * a.sin()).round() as i32,
+                (radius * math::cos(a)).round() as i32,
+                (-radius * math::sin(a)).round() as i32,
             )
         })
         .collect()
