@@ -8,6 +8,8 @@
 //! cargo xtask figure1 [--check]               docs/results/figure1-*.{svg,png}
 //! cargo xtask isotropic [--check]             docs/results/isotropic-steps.{md,csv}
 //! cargo xtask reproduce [--check]             all three but the extended table
+//! cargo xtask portable [--cpu NAME] [--seek PATH]
+//!                                             the same records under qemu-x86_64 -cpu NAME
 //! ```
 //!
 //! The simulations run in the release build of the `seek` binary, which xtask builds first.
@@ -20,6 +22,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail, ensure};
 
 mod isotropic;
+mod portable;
 mod table1;
 
 fn main() {
@@ -29,8 +32,8 @@ fn main() {
     }
 }
 
-const USAGE: &str =
-    "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> [--check]";
+const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> \
+     [--check]\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -38,6 +41,9 @@ fn run() -> Result<()> {
         bail!("{USAGE}")
     };
     let flags = &args[1..];
+    if task == "portable" {
+        return portable_cli(flags);
+    }
     let check = flags.iter().any(|f| f == "--check");
     let extended = flags.iter().any(|f| f == "--extended");
     if let Some(bad) = flags
@@ -91,6 +97,30 @@ fn run() -> Result<()> {
         }
         eprintln!("done in {elapsed:.0} s");
     }
+    Ok(())
+}
+
+/// `cargo xtask portable [--check] [--cpu NAME] [--seek PATH]`: it always checks (there is
+/// nothing to write), so `--check` is accepted for symmetry with the other tasks.
+fn portable_cli(flags: &[String]) -> Result<()> {
+    let mut cpu = portable::DEFAULT_CPU.to_owned();
+    let mut seek = None;
+    let mut it = flags.iter();
+    while let Some(flag) = it.next() {
+        match flag.as_str() {
+            "--check" => {}
+            "--cpu" => cpu = it.next().context("--cpu needs a CPU name")?.clone(),
+            "--seek" => {
+                let path = it.next().context("--seek needs a path")?;
+                seek = Some(fs::canonicalize(path).with_context(|| format!("--seek {path:?}"))?);
+            }
+            bad => bail!("unknown flag {bad:?}; {USAGE}"),
+        }
+    }
+    let ws = Workspace::locate()?;
+    let start = Instant::now();
+    portable::portable(&ws, &cpu, seek.as_deref())?;
+    eprintln!("done in {:.0} s", start.elapsed().as_secs_f64());
     Ok(())
 }
 
