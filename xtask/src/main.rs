@@ -10,6 +10,8 @@
 //! cargo xtask reproduce [--check]             all three but the extended table
 //! cargo xtask slurm-check                     docs/running-at-scale.md on a one-node Slurm
 //! cargo xtask fuzz [--time S] [--target T]... the libFuzzer targets of fuzz/, S seconds each
+//! cargo xtask portable [--cpu NAME] [--seek PATH]
+//!                                             the same records under qemu-x86_64 -cpu NAME
 //! ```
 //!
 //! The simulations run in the release build of the `seek` binary, which xtask builds first.
@@ -23,6 +25,7 @@ use anyhow::{Context, Result, bail, ensure};
 
 mod fuzz;
 mod isotropic;
+mod portable;
 #[cfg(unix)]
 mod slurm;
 mod table1;
@@ -34,7 +37,7 @@ fn main() {
     }
 }
 
-const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...";
+const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -48,6 +51,9 @@ fn run() -> Result<()> {
     if task == "slurm-check" {
         ensure!(flags.is_empty(), "slurm-check takes no flags; {USAGE}");
         return slurm_check(&Workspace::locate()?);
+    }
+    if task == "portable" {
+        return portable_cli(flags);
     }
     let check = flags.iter().any(|f| f == "--check");
     let extended = flags.iter().any(|f| f == "--extended");
@@ -117,6 +123,30 @@ fn slurm_check(_: &Workspace) -> Result<()> {
         "the slurm check must run in CI, and needs Linux"
     );
     eprintln!("slurm check SKIPPED: the test cluster runs on Linux only");
+    Ok(())
+}
+
+/// `cargo xtask portable [--check] [--cpu NAME] [--seek PATH]`: it always checks (there is
+/// nothing to write), so `--check` is accepted for symmetry with the other tasks.
+fn portable_cli(flags: &[String]) -> Result<()> {
+    let mut cpu = portable::DEFAULT_CPU.to_owned();
+    let mut seek = None;
+    let mut it = flags.iter();
+    while let Some(flag) = it.next() {
+        match flag.as_str() {
+            "--check" => {}
+            "--cpu" => cpu = it.next().context("--cpu needs a CPU name")?.clone(),
+            "--seek" => {
+                let path = it.next().context("--seek needs a path")?;
+                seek = Some(fs::canonicalize(path).with_context(|| format!("--seek {path:?}"))?);
+            }
+            bad => bail!("unknown flag {bad:?}; {USAGE}"),
+        }
+    }
+    let ws = Workspace::locate()?;
+    let start = Instant::now();
+    portable::portable(&ws, &cpu, seek.as_deref())?;
+    eprintln!("done in {:.0} s", start.elapsed().as_secs_f64());
     Ok(())
 }
 

@@ -3,7 +3,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use seek_core::ParamError;
+use seek_core::{ParamError, math};
 use seek_policy::{Plan, Policy, SearchState};
 
 use crate::Lookahead;
@@ -78,7 +78,7 @@ impl Entrotaxis {
             .predictive()
             .iter()
             .filter(|&&p| p > 0.0)
-            .map(|&p| -p * p.ln())
+            .map(|&p| -p * math::ln(p))
             .sum();
         -h
     }

@@ -3,7 +3,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use seek_core::ParamError;
+use seek_core::{ParamError, math};
 use seek_policy::{Plan, Policy, SearchState};
 
 use crate::Lookahead;
@@ -44,8 +44,8 @@ impl SpaceAwareInfotaxisParams {
 /// on the candidate itself, and never negative for a belief).
 #[must_use]
 pub fn space_aware_value(d: f64, h_bits: f64) -> f64 {
-    let v = d + (h_bits - 1.0).exp2() - 0.5;
-    if v > 0.0 { v.log2() } else { v }
+    let v = d + math::exp2(h_bits - 1.0) - 0.5;
+    if v > 0.0 { math::log2(v) } else { v }
 }
 
 /// Moves to the candidate `x'` that minimises (SPEC section 6)

@@ -30,6 +30,7 @@
 
 mod error;
 mod grid;
+pub mod math;
 mod motion;
 mod param;
 mod visits;

@@ -49,6 +49,7 @@ mod exponential;
 mod field;
 mod plume;
 mod poisson;
+mod sample;
 mod sensor;
 mod sensor_params;
 
