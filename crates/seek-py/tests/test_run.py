@@ -1,0 +1,154 @@
+"""`seek.run`, `seek.check` and `seek.kinds` against the command line."""
+
+from __future__ import annotations
+
+import threading
+import time
+import tomllib
+from pathlib import Path
+
+import pytest
+
+import seek
+from conftest import by_episode
+
+
+def test_tiny_equals_the_command_line(root: Path, cli_records) -> None:
+    config = root / "configs" / "tiny.toml"
+    ours = seek.run(config)
+    theirs = cli_records(config)
+    assert len(ours) == 16
+    assert by_episode(ours) == by_episode(theirs)
+    # Every field of episodes.jsonl, and nothing else.
+    assert all(set(r) == set(theirs[0]) for r in ours)
+    assert all(isinstance(r["wall_us"], int) for r in ours)
+
+
+def test_isotropic_equals_the_command_line_whatever_the_threads(
+    root: Path, cli_records
+) -> None:
+    config = root / "configs" / "otto-isotropic-19.toml"
+    theirs = by_episode(cli_records(config, episodes=20))
+    one = seek.run(str(config), episodes=20, threads=1)
+    two = seek.run(config, episodes=20, threads=2)
+    assert len(one) == 40
+    assert by_episode(one) == theirs
+    assert by_episode(two) == theirs
+    # Canonical order: policies in the configuration's order, episodes ascending.
+    assert [(r["policy"], r["episode"]) for r in one[:2]] == [
+        ("infotaxis", 0),
+        ("infotaxis", 1),
+    ]
+    assert one[20]["policy"] == "space-aware-infotaxis"
+
+
+def test_a_dict_is_the_same_configuration_as_its_file(root: Path) -> None:
+    path = root / "configs" / "tiny.toml"
+    document = tomllib.loads(path.read_text())
+    from_dict = seek.run(document, episodes=2, seed=7)
+    from_file = seek.run(path, episodes=2, seed=7)
+    assert by_episode(from_dict) == by_episode(from_file)
+    assert {r["seed"] for r in from_dict} == {7}
+    # A different seed gives different episodes: the comparison can fail.
+    other = seek.run(path, episodes=2, seed=8)
+    assert by_episode(other) != by_episode(from_file)
+
+
+def test_check_lists_what_a_configuration_runs(root: Path) -> None:
+    info = seek.check(root / "configs" / "tiny.toml")
+    assert (info["name"], info["seed"], info["episodes"]) == ("tiny", 2021, 16)
+    assert [s["label"] for s in info["scenarios"]] == ["no-wind", "wind"]
+    assert info["scenarios"][0]["policies"] == [
+        {"name": "blmpc", "kind": "blmpc"},
+        {"name": "expected-rate", "kind": "expected-rate"},
+    ]
+
+
+def test_kinds_lists_the_policy_registry() -> None:
+    policies = seek.kinds()["policy"]
+    for kind in ["blmpc", "expected-rate", "infotaxis", "space-aware-infotaxis"]:
+        assert kind in policies
+
+
+BAD = """\
+name = "bad"
+episodes = 2
+seed = 1
+
+[scenario]
+grid = [9, 9]
+
+[policies.blmpc]
+kind = "blmpc"
+alpha = 1.5
+"""
+
+
+def test_a_bad_configuration_names_file_line_key_and_value(
+    tmp_path: Path, seek_cli, root: Path
+) -> None:
+    import subprocess
+
+    path = tmp_path / "bad.toml"
+    path.write_text(BAD)
+    with pytest.raises(seek.ConfigError) as caught:
+        seek.run(path)
+    e = caught.value
+    assert isinstance(e, ValueError)
+    assert (e.line, e.key, e.value) == (10, "policies.blmpc.alpha", "1.5")
+    assert str(e).startswith(f"{path}:10: policies.blmpc.alpha = 1.5: ")
+    # The command line's message, word for word.
+    cli = subprocess.run(
+        [*seek_cli, "run", str(path), "--out", str(tmp_path)],
+        cwd=root,
+        capture_output=True,
+        text=True,
+    )
+    assert cli.returncode == 1
+    assert cli.stderr.strip() == f"seek: error: {e}"
+    with pytest.raises(seek.ConfigError, match="policies.blmpc.alpha = 1.5"):
+        seek.check(path)
+
+
+def test_a_bad_dict_names_the_key_and_the_value() -> None:
+    document = tomllib.loads(BAD)
+    document["scenario"]["grid"] = [0, 9]
+    with pytest.raises(seek.ConfigError) as caught:
+        seek.run(document)
+    assert caught.value.key == "scenario.grid"
+    assert caught.value.line is None
+    assert str(caught.value).startswith("<dict>: scenario.grid = [0, 9]: ")
+
+
+def test_other_bad_arguments() -> None:
+    with pytest.raises(FileNotFoundError, match="no-such.toml"):
+        seek.run("no-such.toml")
+    with pytest.raises(TypeError, match="config must be a path"):
+        seek.run(42)
+    with pytest.raises(ValueError, match="threads must be"):
+        seek.run({}, threads=0)
+
+
+def test_the_gil_is_released_while_episodes_run(root: Path) -> None:
+    """Another Python thread keeps running while `seek.run` works."""
+    config = root / "configs" / "otto-isotropic-19.toml"
+    ticks = []
+    done = threading.Event()
+
+    def tick() -> None:
+        while not done.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.001)
+
+    ticker = threading.Thread(target=tick)
+    ticker.start()
+    start = time.perf_counter()
+    seek.run(config, episodes=150, threads=1)
+    elapsed = time.perf_counter() - start
+    done.set()
+    ticker.join()
+    during = [t for t in ticks if start < t < start + elapsed]
+    # A thread that held the GIL for the whole run would leave the ticker a few ticks
+    # at most (Python's switch interval is 5 ms); a released GIL leaves it most of them.
+    assert elapsed > 0.05, elapsed
+    assert len(during) > 0.25 * elapsed / 0.001, (len(during), elapsed)
