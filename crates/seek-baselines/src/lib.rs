@@ -13,6 +13,7 @@
 //! | `space-aware-infotaxis` | [`SpaceAwareInfotaxis`] | minimises `sum_z (1 - p_end) p_hat(z \| x') log2(D_z + 2^(H_z - 1) - 1/2)` |
 //! | `thompson` | [`Thompson`] | is first on a shortest path to a source drawn from `pi` |
 //! | `random-walk` | [`RandomWalk`] | is drawn uniformly |
+//! | `tree-search` | [`TreeSearch`] | minimises the expected steps left of an expectimax over moves and outcomes, `depth` moves deep, with a space-aware leaf value |
 //!
 //! `p_end = detection * pi(x')` is the chance of finding the source on arrival; `p_hat` and
 //! the updated beliefs are taken on the belief conditioned on not finding it there, as in
@@ -89,6 +90,7 @@ mod random_walk;
 mod space_aware;
 mod spec;
 mod thompson;
+mod tree_search;
 
 pub use choice::DEFAULT_TIE_TOLERANCE;
 pub use entrotaxis::{Entrotaxis, EntrotaxisParams};
@@ -100,3 +102,4 @@ pub use random_walk::{RandomWalk, RandomWalkParams};
 pub use space_aware::{SpaceAwareInfotaxis, SpaceAwareInfotaxisParams, space_aware_value};
 pub use spec::{BaselineParams, KINDS};
 pub use thompson::{Thompson, ThompsonParams};
+pub use tree_search::{LeafValue, TreeSearch, TreeSearchParams};

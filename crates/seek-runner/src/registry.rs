@@ -57,6 +57,9 @@ impl Registry {
             })
             .with("thompson", |t| build_from(t, ThompsonParams::validate))
             .with("random-walk", |t| build_from(t, RandomWalkParams::validate))
+            .with("tree-search", |t| {
+                build_from(t, seek_baselines::TreeSearchParams::validate)
+            })
     }
 
     /// With one more kind (replacing a kind of the same name).
