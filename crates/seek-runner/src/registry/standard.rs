@@ -99,6 +99,13 @@ pub(super) fn register(registry: Registry) -> Registry {
             "a uniformly drawn step",
             |p: RandomWalkParams, _: &Registry| Ok(Box::new(p.validate()?) as Box<dyn Policy>),
         )
+        .with_policy(
+            "tree-search",
+            "expectimax over moves and hit outcomes with space-aware infotaxis at the leaves",
+            |p: seek_baselines::TreeSearchParams, _: &Registry| {
+                Ok(Box::new(p.validate()?) as Box<dyn Policy>)
+            },
+        )
 }
 
 /// `kind = "blmpc"`: [`BlmpcParams`], and the objective's terms from `terms` when given
