@@ -73,13 +73,14 @@ fn parse(args: &[String]) -> Result<(u64, Vec<&'static str>)> {
             }
             "--target" => {
                 let v = it.next().context("--target needs a name")?;
-                let t = TARGETS
-                    .iter()
-                    .find(|t| **t == v)
-                    .with_context(|| format!("unknown target {v}; targets: {}", TARGETS.join(", ")))?;
+                let t = TARGETS.iter().find(|t| **t == v).with_context(|| {
+                    format!("unknown target {v}; targets: {}", TARGETS.join(", "))
+                })?;
                 targets.push(*t);
             }
-            other => bail!("unknown flag {other:?}; usage: cargo xtask fuzz [--time SECONDS] [--target NAME]..."),
+            other => bail!(
+                "unknown flag {other:?}; usage: cargo xtask fuzz [--time SECONDS] [--target NAME]..."
+            ),
         }
     }
     if targets.is_empty() {
@@ -136,7 +137,11 @@ pub(crate) fn fuzz(ws: &Workspace, args: &[String]) -> Result<()> {
             u8::from(r.crashed)
         );
     }
-    let crashed: Vec<&str> = reports.iter().filter(|r| r.crashed).map(|r| r.target).collect();
+    let crashed: Vec<&str> = reports
+        .iter()
+        .filter(|r| r.crashed)
+        .map(|r| r.target)
+        .collect();
     ensure!(
         crashed.is_empty(),
         "a fuzzer found a crash in {}: the input is in fuzz/artifacts/; fix it, then copy it to fuzz/regressions/",

@@ -22,7 +22,9 @@ use toml::{Table, Value};
 
 use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Grid};
-use seek_field::{BinarySensor, ExponentialParams, PlumeParams, PoissonSensor, Sensor, TruncatedSensor};
+use seek_field::{
+    BinarySensor, ExponentialParams, PlumeParams, PoissonSensor, Sensor, TruncatedSensor,
+};
 use seek_runner::{Overrides, Registry};
 
 /// The file name configuration errors must name.
@@ -185,7 +187,11 @@ impl Odd {
             4 => Self::Bool(u.arbitrary()?),
             5 => Self::Pair(u.arbitrary()?, u.arbitrary()?),
             6 => Self::FloatPair(u.arbitrary()?, u.arbitrary()?),
-            _ => Self::List((0..u.int_in_range(0..=3)?).map(|_| u.arbitrary()).collect::<arbitrary::Result<_>>()?),
+            _ => Self::List(
+                (0..u.int_in_range(0..=3)?)
+                    .map(|_| u.arbitrary())
+                    .collect::<arbitrary::Result<_>>()?,
+            ),
         })
     }
 
@@ -201,7 +207,9 @@ impl Odd {
                 Value::Integer(i64::from(*b)),
             ]),
             Self::FloatPair(a, b) => Value::Array(vec![Value::Float(*a), Value::Float(*b)]),
-            Self::List(v) => Value::Array(v.iter().map(|&i| Value::Integer(i64::from(i))).collect()),
+            Self::List(v) => {
+                Value::Array(v.iter().map(|&i| Value::Integer(i64::from(i))).collect())
+            }
         }
     }
 }
@@ -377,7 +385,10 @@ pub fn episodes(bytes: &[u8]) {
             assert_eq!(again.good_len, text.len());
         }
         Err((line, message)) => {
-            assert!(line >= 1 && line < lines, "line {line} of {lines}: {message}");
+            assert!(
+                line >= 1 && line < lines,
+                "line {line} of {lines}: {message}"
+            );
         }
     }
 }
@@ -415,7 +426,10 @@ fn run_posterior(u: &mut Unstructured<'_>) -> arbitrary::Result<()> {
             release_rate: rate,
             lifetime: 10f64.powi(u.int_in_range(0..=6)?),
             diffusivity: 10f64.powi(u.int_in_range(-2..=2)?),
-            wind: [f64::from(u.int_in_range(-3..=3i8)?), f64::from(u.int_in_range(-3..=3i8)?)],
+            wind: [
+                f64::from(u.int_in_range(-3..=3i8)?),
+                f64::from(u.int_in_range(-3..=3i8)?),
+            ],
             sensor_size: 1.0,
         };
         match p.validate() {

@@ -8,7 +8,10 @@ type Harness = fn(&[u8]);
 
 const TARGETS: [(&str, Harness); 5] = [
     ("configuration", seek_fuzz::configuration),
-    ("structured_configuration", seek_fuzz::structured_configuration),
+    (
+        "structured_configuration",
+        seek_fuzz::structured_configuration,
+    ),
     ("trace", seek_fuzz::trace),
     ("episodes", seek_fuzz::episodes),
     ("posterior_update", seek_fuzz::posterior_update),

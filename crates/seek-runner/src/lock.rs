@@ -159,6 +159,9 @@ mod tests {
             Some("seek run, process 4242 on elsewhere, since 1")
         );
         let now = std::fs::read_to_string(lock.path()).unwrap();
-        assert!(now.contains(&format!("process {}", std::process::id())), "{now}");
+        assert!(
+            now.contains(&format!("process {}", std::process::id())),
+            "{now}"
+        );
     }
 }

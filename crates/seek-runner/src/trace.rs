@@ -4,8 +4,8 @@
 //! episode): same streams, same result (the trace's `result` equals that line of
 //! `episodes.jsonl` but for `wall_us`).
 
-use std::sync::Arc;
 use std::path::Path;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 

@@ -517,7 +517,10 @@ fn two_runs_on_one_folder_refuse_each_other_and_a_killed_holder_is_taken_over() 
             started.elapsed() < Duration::from_secs(60),
             "the first run never took the lock"
         );
-        assert!(first.try_wait().unwrap().is_none(), "the first run ended early");
+        assert!(
+            first.try_wait().unwrap().is_none(),
+            "the first run ended early"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
     let refused = fails(
@@ -547,7 +550,11 @@ fn two_runs_on_one_folder_refuse_each_other_and_a_killed_holder_is_taken_over() 
     assert!(first.try_wait().unwrap().is_none(), "the first run goes on");
     first.kill().unwrap(); // SIGKILL: the holder dies with the lock file in place
     first.wait().unwrap();
-    assert!(std::fs::read_to_string(&lock).unwrap().contains("seek run, process"));
+    assert!(
+        std::fs::read_to_string(&lock)
+            .unwrap()
+            .contains("seek run, process")
+    );
     // The next run sees the lock is stale, says so, takes it and finishes the run.
     let text = text.replace("episodes = 5000", "episodes = 2");
     let config = write(tmp.path(), "long.toml", &text);
@@ -565,7 +572,11 @@ fn two_runs_on_one_folder_refuse_each_other_and_a_killed_holder_is_taken_over() 
         "{note}"
     );
     assert_eq!(records(&out.join("small/episodes.jsonl")).len(), 8);
-    assert_eq!(std::fs::read_to_string(&lock).unwrap(), "", "released cleanly");
+    assert_eq!(
+        std::fs::read_to_string(&lock).unwrap(),
+        "",
+        "released cleanly"
+    );
 }
 
 #[test]

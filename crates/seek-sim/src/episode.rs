@@ -372,7 +372,9 @@ impl Episode {
     /// estimator update.
     pub fn execute(&mut self, plan: &Plan, observer: &mut dyn Observer) -> Result<()> {
         if self.is_done() {
-            return Err(Error::Episode("the episode is over: no plan can be executed".into()));
+            return Err(Error::Episode(
+                "the episode is over: no plan can be executed".into(),
+            ));
         }
         let scenario = &self.scenario;
         plan.check(scenario.model.grid(), scenario.motion, self.robot)?;
@@ -380,8 +382,11 @@ impl Episode {
             self.unproven_plans += 1;
         }
         observer.on_plan(plan);
-        let (move_time, max_time, max_steps) =
-            (scenario.costs.move_time, scenario.max_time, scenario.max_steps);
+        let (move_time, max_time, max_steps) = (
+            scenario.costs.move_time,
+            scenario.max_time,
+            scenario.max_steps,
+        );
         let detection = scenario.detection;
         for &next in &plan.steps {
             self.steps += 1;

@@ -379,7 +379,10 @@ fn stepping_an_episode_by_hand_gives_run_episodes_result() {
             )
         };
         assert_eq!(same(&stepped), same(&whole), "episode {i}");
-        assert_eq!(stepped.measurements, decisions + usize::from(!stepped.found));
+        assert_eq!(
+            stepped.measurements,
+            decisions + usize::from(!stepped.found)
+        );
         found += usize::from(stepped.found);
         // Stepping a finished episode changes nothing; executing a plan there is refused.
         episode.step(&ToMapWithCoin, &mut ()).unwrap();
@@ -406,16 +409,29 @@ fn a_plan_off_the_grid_is_refused_before_any_step() {
     // (1, 0) is a move, (1, 6) is off the 6 x 6 grid even though (1, 5) -> (1, 6) is one step.
     let steps: Vec<Cell> = (0..=6).map(|y| Cell::new(1, y)).collect();
     let e = episode
-        .execute(&Plan::new([vec![Cell::new(1, 0)], steps[1..].to_vec()].concat()), &mut ())
+        .execute(
+            &Plan::new([vec![Cell::new(1, 0)], steps[1..].to_vec()].concat()),
+            &mut (),
+        )
         .unwrap_err();
-    assert!(e.to_string().contains("(1, 6) is outside the 6 x 6 grid"), "{e}");
+    assert!(
+        e.to_string().contains("(1, 6) is outside the 6 x 6 grid"),
+        "{e}"
+    );
     assert_eq!(episode.visits(), &before, "no visit was counted");
-    assert_eq!((episode.robot(), episode.result().trajectory_length), (Cell::new(0, 0), 0));
+    assert_eq!(
+        (episode.robot(), episode.result().trajectory_length),
+        (Cell::new(0, 0), 0)
+    );
     // A jump is refused too, naming the step.
     let e = episode
         .execute(&Plan::new(vec![Cell::new(2, 0)]), &mut ())
         .unwrap_err();
-    assert!(e.to_string().contains("step 0: (0, 0) -> (2, 0) is not a move"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("step 0: (0, 0) -> (2, 0) is not a move"),
+        "{e}"
+    );
 }
 
 #[test]
