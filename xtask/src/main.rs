@@ -8,6 +8,7 @@
 //! cargo xtask figure1 [--check]               docs/results/figure1-*.{svg,png}
 //! cargo xtask isotropic [--check]             docs/results/isotropic-steps.{md,csv}
 //! cargo xtask reproduce [--check]             all three but the extended table
+//! cargo xtask package [--check]               every library crate packaged and built alone
 //! ```
 //!
 //! The simulations run in the release build of the `seek` binary, which xtask builds first.
@@ -20,6 +21,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail, ensure};
 
 mod isotropic;
+mod package;
 mod table1;
 
 fn main() {
@@ -29,8 +31,7 @@ fn main() {
     }
 }
 
-const USAGE: &str =
-    "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> [--check]";
+const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce | package> [--check]";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -47,6 +48,10 @@ fn run() -> Result<()> {
         bail!("unknown flag {bad:?}; {USAGE}");
     }
     let ws = Workspace::locate()?;
+    if task == "package" {
+        ensure!(!extended, "--extended is for table1");
+        return package::package(&ws, check);
+    }
     let start = Instant::now();
     let outputs = match task.as_str() {
         "table1" => table1::table(&ws, extended)?,
