@@ -266,12 +266,11 @@ fn outside_crate(
         crate_dir.display(),
         closure.iter().cloned().collect::<Vec<_>>().join(", ")
     );
-    // The target folder `cargo package` verified in (`target/package/tmp-crate`), so the
-    // registry dependencies, built there with the same (default) profile, are not built
-    // again.
+    // The target folder `cargo package` verified in (`target/package`), so the registry
+    // dependencies, built there with the same (default) profile, are not built again.
     let status = Command::new(cargo)
         .current_dir(&crate_dir)
-        .env("CARGO_TARGET_DIR", package_dir.join("tmp-crate"))
+        .env("CARGO_TARGET_DIR", package_dir)
         .args(["run", "--quiet"])
         .status()
         .context("running cargo run in the outside crate")?;
