@@ -12,6 +12,7 @@
 //! cargo xtask fuzz [--time S] [--target T]... the libFuzzer targets of fuzz/, S seconds each
 //! cargo xtask portable [--cpu NAME] [--seek PATH]
 //!                                             the same records under qemu-x86_64 -cpu NAME
+//! cargo xtask package [--check]               every library crate packaged and built alone
 //! ```
 //!
 //! The simulations run in the release build of the `seek` binary, which xtask builds first.
@@ -25,6 +26,7 @@ use anyhow::{Context, Result, bail, ensure};
 
 mod fuzz;
 mod isotropic;
+mod package;
 mod portable;
 #[cfg(unix)]
 mod slurm;
@@ -37,7 +39,7 @@ fn main() {
     }
 }
 
-const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]";
+const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce | package> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -64,6 +66,10 @@ fn run() -> Result<()> {
         bail!("unknown flag {bad:?}; {USAGE}");
     }
     let ws = Workspace::locate()?;
+    if task == "package" {
+        ensure!(!extended, "--extended is for table1");
+        return package::package(&ws, check);
+    }
     let start = Instant::now();
     let outputs = match task.as_str() {
         "table1" => table1::table(&ws, extended)?,
