@@ -100,8 +100,8 @@ mod tests {
         }
     }
 
-    /// Pearson's chi-square of `n` draws against the Poisson pmf, over the counts with an
-    /// expected number of at least 20 (the rest pooled into the two tails).
+    /// Pearson's chi-square of `n` draws from `Poisson(draw_mean)` against the pmf of
+    /// `Poisson(mean)`, with its degrees of freedom, over bins of consecutive counts.
     fn chi_square(mean: f64, draw_mean: f64, n: u32, seed: u64) -> (f64, usize) {
         let mut rng = Pcg64::seed_from_u64(seed);
         let hi = (mean + 12.0 * mean.sqrt() + 20.0) as usize;
@@ -113,17 +113,18 @@ mod tests {
         let expected: Vec<f64> = (0..=hi)
             .map(|z| f64::from(n) * math::exp(poisson_log_pmf(z as u32, mean)))
             .collect();
-        // Bins: pool from both ends until each holds at least 20 expected draws.
+        // Bins: pool consecutive counts until each holds at least 20 expected draws; the
+        // last bin also takes the expected mass beyond `hi`.
+        let beyond = (f64::from(n) - expected.iter().sum::<f64>()).max(0.0);
         let (mut stat, mut bins) = (0.0, 0);
         let (mut obs, mut exp) = (0.0, 0.0);
-        for z in 0..=hi {
-            obs += f64::from(counts[z]);
-            exp += expected[z];
+        for (z, (&c, &e)) in counts.iter().zip(&expected).enumerate() {
+            obs += f64::from(c);
+            exp += e;
+            if z == hi {
+                exp += beyond;
+            }
             if exp >= 20.0 || z == hi {
-                let tail = f64::from(n) - expected.iter().sum::<f64>();
-                if z == hi {
-                    exp += tail.max(0.0);
-                }
                 stat += (obs - exp) * (obs - exp) / exp;
                 bins += 1;
                 (obs, exp) = (0.0, 0.0);
