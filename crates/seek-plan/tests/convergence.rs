@@ -1,6 +1,7 @@
-//! Section V.B of the paper: Lemma 3 (with the posterior concentrated on theta*, the plan
-//! takes a shortest path to theta* and stays there) and Theorem 2 (the robot driven by
-//! BLMPC reaches theta* in finite time), each with a case that must fail.
+//! Section V.B of the paper: Lemma 2 (theta* enters a plan after finitely many windows),
+//! Lemma 3 (with the posterior concentrated on theta*, the plan takes a shortest path to
+//! theta* and stays there) and Theorem 2 (the robot driven by BLMPC reaches theta* in finite
+//! time), each with a case that must fail.
 
 mod common;
 
@@ -13,7 +14,9 @@ use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
 use seek_plan::{BlmpcParams, BlmpcPolicy};
 use seek_policy::{Plan, Policy, Result, SearchState};
-use seek_sim::{EpisodeSeeds, Placement, Scenario, SourcePlacement, run_episode};
+use seek_sim::{
+    EpisodeSeeds, Observer, Placement, Scenario, SourcePlacement, run_episode, run_episode_observed,
+};
 
 use common::{World, config, model};
 
@@ -130,8 +133,14 @@ const STEP_CAP: usize = 300;
 const REPLICATES: u64 = 200;
 
 /// One replicate's world: a random grid from 4 x 4 to 8 x 8, 4- or 8-connectivity, the
-/// paper's plume or a sharp exponential field, and the source and start drawn apart.
+/// paper's plume or a sharp exponential field, and the source and start drawn apart, with
+/// sufficient resources (Assumption 5).
 fn replicate(i: u64) -> (Scenario, Cell) {
+    replicate_with_budget(i, |_, _, _| 1e9)
+}
+
+/// [`replicate`] with the search time `max_time(motion, start, source)`.
+fn replicate_with_budget(i: u64, max_time: impl Fn(Motion, Cell, Cell) -> f64) -> (Scenario, Cell) {
     let mut rng = ChaCha8Rng::seed_from_u64(0x7e02 ^ i);
     let (w, h) = (rng.random_range(4..=8usize), rng.random_range(4..=8usize));
     let grid = Grid::new(w, h).unwrap();
@@ -148,10 +157,11 @@ fn replicate(i: u64) -> (Scenario, Cell) {
             break c;
         }
     };
-    let scenario = Scenario::new(model, Motion::new(connectivity, true))
+    let motion = Motion::new(connectivity, true);
+    let scenario = Scenario::new(model, motion)
         .with_source(SourcePlacement::Cell(source))
         .with_start(Placement::Cell(start))
-        .with_max_time(1e9) // sufficient resources (Assumption 5)
+        .with_max_time(max_time(motion, start, source))
         .with_max_steps(STEP_CAP)
         .validate()
         .unwrap();
@@ -170,6 +180,80 @@ fn failures(make: impl Fn(Cell) -> Box<dyn Policy>) -> Vec<(u64, usize)> {
                 .then_some((i, result.trajectory_length))
         })
         .collect()
+}
+
+/// The window (counted from 1) of the first plan that passes through theta*, if any.
+#[derive(Debug)]
+struct FirstPlanThrough {
+    source: Cell,
+    windows: usize,
+    first: Option<usize>,
+}
+
+impl Observer for FirstPlanThrough {
+    fn on_plan(&mut self, plan: &Plan) {
+        self.windows += 1;
+        if self.first.is_none() && plan.steps.contains(&self.source) {
+            self.first = Some(self.windows);
+        }
+    }
+}
+
+/// Per replicate of [`replicate_with_budget`] with `max_time`, BLMPC with the paper's
+/// parameters: the window of the first plan through theta* (`None` if no plan passed it)
+/// and the number of windows.
+fn first_plans_through_source(
+    max_time: impl Fn(Motion, Cell, Cell) -> f64 + Copy,
+) -> Vec<(Option<usize>, usize)> {
+    let policy = BlmpcParams::default().validate().unwrap();
+    (0..REPLICATES)
+        .map(|i| {
+            let (scenario, source) = replicate_with_budget(i, max_time);
+            let seeds = EpisodeSeeds::derive(2021, "lemma2", "blmpc", i);
+            let mut watch = FirstPlanThrough {
+                source,
+                windows: 0,
+                first: None,
+            };
+            run_episode_observed(&scenario, &policy, seeds, &mut watch).unwrap();
+            (watch.first, watch.windows)
+        })
+        .collect()
+}
+
+/// Lemma 2: with sufficient resources (Assumption 5) there is a finite stage K whose plan
+/// passes through theta* (the paper's proof reads "theta* in the reachable region S_K" as
+/// `x_{i|K} = theta*` for some step `i` of the plan). In every one of the 200 replicates of
+/// Theorem 2, with the paper's parameters, some plan passes through theta* (by the eighth
+/// window at the latest, when written).
+#[test]
+fn lemma2_the_source_enters_a_plan_after_finitely_many_windows() {
+    let runs = first_plans_through_source(|_, _, _| 1e9);
+    let missed: Vec<usize> = (0..runs.len()).filter(|&i| runs[i].0.is_none()).collect();
+    assert!(
+        missed.is_empty(),
+        "no plan through theta* in replicates {missed:?}"
+    );
+    let latest = runs.iter().filter_map(|r| r.0).max().unwrap();
+    eprintln!("theta* entered a plan by window {latest} at the latest");
+}
+
+/// The check bites when Assumption 5 is broken: the same replicates with just enough search
+/// time for the first measurement, a straight walk to theta* and one more measurement
+/// (`2 dt + steps * move_time`): the robot cannot both learn where theta* is and go there,
+/// and in most replicates no plan ever passes through it (176 of 200 when written).
+#[test]
+fn lemma2_check_fails_without_sufficient_resources() {
+    let runs = first_plans_through_source(|motion, start, source| {
+        2.0 * 5.0 + motion.steps_between(start, source) as f64
+    });
+    let missed = runs.iter().filter(|r| r.0.is_none()).count();
+    assert!(
+        2 * missed > runs.len(),
+        "only {missed} of {} replicates missed theta*",
+        runs.len()
+    );
+    eprintln!("{missed} of {REPLICATES} replicates without sufficient resources missed theta*");
 }
 
 /// Theorem 2: with the paper's parameters (`BlmpcParams::default()`, `max_horizon = 40`) and
