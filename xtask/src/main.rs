@@ -8,6 +8,8 @@
 //! cargo xtask figure1 [--check]               docs/results/figure1-*.{svg,png}
 //! cargo xtask isotropic [--check]             docs/results/isotropic-steps.{md,csv}
 //! cargo xtask reproduce [--check]             all three but the extended table
+//! cargo xtask soak [--cases N] [--seeds S,..] [--random K] [--debug]
+//!                                             the property tests at depth
 //! ```
 //!
 //! The simulations run in the release build of the `seek` binary, which xtask builds first.
@@ -20,6 +22,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail, ensure};
 
 mod isotropic;
+mod soak;
 mod table1;
 
 fn main() {
@@ -29,8 +32,8 @@ fn main() {
     }
 }
 
-const USAGE: &str =
-    "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> [--check]";
+const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce> \
+     [--check], or cargo xtask soak [--cases N] [--seeds S,S,...] [--random K] [--debug]";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -38,6 +41,9 @@ fn run() -> Result<()> {
         bail!("{USAGE}")
     };
     let flags = &args[1..];
+    if task == "soak" {
+        return soak::soak(&Workspace::locate()?, flags);
+    }
     let check = flags.iter().any(|f| f == "--check");
     let extended = flags.iter().any(|f| f == "--extended");
     if let Some(bad) = flags
