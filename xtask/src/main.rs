@@ -13,6 +13,8 @@
 //! cargo xtask portable [--cpu NAME] [--seek PATH]
 //!                                             the same records under qemu-x86_64 -cpu NAME
 //! cargo xtask package [--check]               every library crate packaged and built alone
+//! cargo xtask soak [--cases N] [--seeds S,..] [--random K] [--debug]
+//!                                             the property tests at depth
 //! ```
 //!
 //! The simulations run in the release build of the `seek` binary, which xtask builds first.
@@ -30,6 +32,7 @@ mod package;
 mod portable;
 #[cfg(unix)]
 mod slurm;
+mod soak;
 mod table1;
 
 fn main() {
@@ -39,7 +42,7 @@ fn main() {
     }
 }
 
-const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce | package> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]";
+const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce | package> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]\n       cargo xtask soak [--cases N] [--seeds S,S,...] [--random K] [--debug]";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -56,6 +59,9 @@ fn run() -> Result<()> {
     }
     if task == "portable" {
         return portable_cli(flags);
+    }
+    if task == "soak" {
+        return soak::soak(&Workspace::locate()?, flags);
     }
     let check = flags.iter().any(|f| f == "--check");
     let extended = flags.iter().any(|f| f == "--extended");
