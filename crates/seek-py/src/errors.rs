@@ -64,12 +64,12 @@ pub(crate) fn sim_error(e: &seek_sim::Error) -> PyErr {
 pub(crate) fn runner_error(py: Python<'_>, e: &seek_runner::Error) -> PyErr {
     match e {
         seek_runner::Error::Config(c) => config_error(py, c),
-        seek_runner::Error::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
+        seek_runner::Error::Io { cause, .. } if cause.kind() == std::io::ErrorKind::NotFound => {
             PyFileNotFoundError::new_err(e.to_string())
         }
         seek_runner::Error::Io { .. } => PyOSError::new_err(e.to_string()),
         seek_runner::Error::Episode {
-            source: seek_sim::Error::Policy(seek_policy::Error::InvalidPlan(_)),
+            cause: seek_sim::Error::Policy(seek_policy::Error::InvalidPlan(_)),
             ..
         } => PlanError::new_err(e.to_string()),
         _ => SeekError::new_err(e.to_string()),

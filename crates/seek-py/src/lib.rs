@@ -10,15 +10,9 @@
 //! (`pip install crates/seek-py`); see `docs/python.md`.
 
 mod config;
-// `seek.Episode` steps the simulator's stepping episode (`seek_sim::Episode`); built with the
-// feature `episode` until seek-sim has that type, then always.
-#[cfg(feature = "episode")]
 mod episode;
-// Partly used by `seek.Episode` only.
-#[cfg_attr(not(feature = "episode"), allow(dead_code))]
 mod errors;
 mod run;
-#[cfg_attr(not(feature = "episode"), allow(dead_code))]
 mod state;
 
 use pyo3::prelude::*;
@@ -34,7 +28,6 @@ fn _seek(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run::check, m)?)?;
     m.add_function(wrap_pyfunction!(run::kinds, m)?)?;
     m.add_class::<state::State>()?;
-    #[cfg(feature = "episode")]
     m.add_class::<episode::Episode>()?;
     Ok(())
 }

@@ -8,11 +8,6 @@ from pathlib import Path
 
 import pytest
 
-# `seek.Episode` needs the simulator's stepping episode; a build without it skips these.
-pytestmark = pytest.mark.skipif(
-    not hasattr(__import__("seek"), "Episode"), reason="built without seek.Episode"
-)
-
 
 def test_the_guide_runs(root: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     guide = (root / "docs" / "python.md").read_text()

@@ -13,11 +13,6 @@ from conftest import without_wall
 
 Cell = Tuple[int, int]
 
-# `seek.Episode` needs the simulator's stepping episode; a build without it skips these.
-pytestmark = pytest.mark.skipif(
-    not hasattr(__import__("seek"), "Episode"), reason="built without seek.Episode"
-)
-
 
 def test_stepping_to_the_end_gives_the_record_of_run(root: Path) -> None:
     tiny = root / "configs" / "tiny.toml"

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any, Dict, Iterable, List
 
 from ._seek import (
     ConfigError,
+    Episode,
     PlanError,
     SeekError,
     State,
@@ -28,11 +29,6 @@ from ._seek import (
     kinds,
     run,
 )
-
-try:
-    from ._seek import Episode
-except ImportError:  # a build without the stepping episode (the feature `episode`)
-    pass
 
 if TYPE_CHECKING:
     import pandas
