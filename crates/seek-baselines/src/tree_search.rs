@@ -35,7 +35,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use seek_bayes::{ObservationModel, Posterior};
-use seek_core::{Cell, Motion, ParamError};
+use seek_core::{Cell, Motion, ParamError, math};
 use seek_policy::{Plan, Policy, SearchState};
 
 use crate::choice::{DEFAULT_TIE_TOLERANCE, best_step, check_tie_tolerance};
@@ -175,7 +175,7 @@ impl TreeSearch {
             LeafValue::Steps => (self.offset
                 + self.distance_weight * d
                 + self.bits_weight * h
-                + self.entropy_weight * ((h - 1.0).exp2() - 0.5))
+                + self.entropy_weight * (math::exp2(h - 1.0) - 0.5))
                 .max(0.0),
             LeafValue::Log2 => space_aware_value(d, h),
         }

@@ -14,7 +14,7 @@ use seek_policy::Policy;
 /// The brute-force leaf: `D + 2^(H - 1) - 1/2` (at least 0) with unit weights.
 fn leaf(t: &OutcomeTerms) -> f64 {
     let h_bits = t.entropy / std::f64::consts::LN_2;
-    (t.mean_distance + (h_bits - 1.0).exp2() - 0.5).max(0.0)
+    (t.mean_distance + seek_core::math::exp2(h_bits - 1.0) - 0.5).max(0.0)
 }
 
 /// `Q_depth(pi, cell)` by the definition, every posterior built by the estimator's own

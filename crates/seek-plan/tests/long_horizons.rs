@@ -210,7 +210,7 @@ fn check(inst: &Instance) -> Result<(), TestCaseError> {
     );
     prop_assert_eq!(s.steps.len(), inst.horizon);
     seek_policy::Plan::new(s.steps.clone())
-        .check(inst.world.motion, inst.world.robot)
+        .check(inst.world.model.grid(), inst.world.motion, inst.world.robot)
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
     let paper = inst
         .world
@@ -245,12 +245,15 @@ proptest! {
 /// `alpha = 1`, where a cell pays on its first visit only, then scored with the true `alpha`)
 /// falls short of the programme's optimum on most of these long-horizon instances, by far
 /// more than the 1e-12 the check allows.
+/// A horizon and three cells `(x, y, belief)`.
+type Case = (usize, [(usize, usize, f64); 3]);
+
 #[test]
 fn a_solver_that_mistakes_revisits_is_caught() {
     let grid = Grid::new(6, 5).unwrap();
     let motion = Motion::new(Connectivity::Four, true);
     let mut caught = 0;
-    let cases: [(usize, [(usize, usize, f64); 3]); 6] = [
+    let cases: [Case; 6] = [
         (20, [(4, 3, 0.79), (1, 3, 0.06), (5, 1, 0.04)]),
         (25, [(2, 2, 0.5), (3, 2, 0.3), (2, 4, 0.2)]),
         (30, [(0, 0, 0.9), (5, 4, 0.05), (3, 1, 0.05)]),

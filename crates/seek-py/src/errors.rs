@@ -68,10 +68,14 @@ pub(crate) fn runner_error(py: Python<'_>, e: &seek_runner::Error) -> PyErr {
             PyFileNotFoundError::new_err(e.to_string())
         }
         seek_runner::Error::Io { .. } => PyOSError::new_err(e.to_string()),
-        seek_runner::Error::Episode {
-            cause: seek_sim::Error::Policy(seek_policy::Error::InvalidPlan(_)),
-            ..
-        } => PlanError::new_err(e.to_string()),
+        seek_runner::Error::Episode { cause, .. }
+            if matches!(
+                **cause,
+                seek_sim::Error::Policy(seek_policy::Error::InvalidPlan(_))
+            ) =>
+        {
+            PlanError::new_err(e.to_string())
+        }
         _ => SeekError::new_err(e.to_string()),
     }
 }

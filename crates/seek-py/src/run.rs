@@ -171,11 +171,16 @@ pub(crate) fn check<'py>(config: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDi
     Ok(out)
 }
 
-/// The names a configuration may use, by registry: `{"policy": [...]}` (the kinds of
-/// `[policies.NAME] kind = ...`, in registration order).
+/// The names a configuration may use, by registry, in registration order: `"field"`
+/// (`[scenario.field] model = ...`), `"sensor"` (`[scenario.sensor] model = ...`), `"term"`
+/// (BLMPC's `terms = [{ term = ... }]`) and `"policy"` (`[policies.NAME] kind = ...`).
 #[pyfunction]
 pub(crate) fn kinds(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let out = PyDict::new(py);
-    out.set_item("policy", registry().kinds().collect::<Vec<_>>())?;
+    let r = registry();
+    out.set_item("field", r.fields.names().collect::<Vec<_>>())?;
+    out.set_item("sensor", r.sensors.names().collect::<Vec<_>>())?;
+    out.set_item("term", r.terms.names().collect::<Vec<_>>())?;
+    out.set_item("policy", r.policies.names().collect::<Vec<_>>())?;
     Ok(out)
 }

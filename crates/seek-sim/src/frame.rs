@@ -9,6 +9,7 @@
 
 use base64::Engine as _;
 use base64::engine::general_purpose::STANDARD;
+use seek_core::math;
 use serde::{Deserialize, Serialize};
 
 /// The smallest probability a compact posterior distinguishes from zero.
@@ -36,11 +37,11 @@ impl CompactPosterior {
     /// Encodes probabilities (grid index order).
     #[must_use]
     pub fn encode(probs: &[f64]) -> Self {
-        let lf = FLOOR.log10();
+        let lf = math::log10(FLOOR);
         let mut bytes = Vec::with_capacity(probs.len() * 2);
         for &p in probs {
             let v: u16 = if p >= FLOOR {
-                let t = (p.min(1.0).log10() - lf) / -lf;
+                let t = (math::log10(p.min(1.0)) - lf) / -lf;
                 // t in [0, 1]: levels 1..=65535.
                 (1.0 + (t * (TOP - 1.0)).round()) as u16
             } else {
@@ -95,7 +96,7 @@ impl CompactPosterior {
     /// # Errors
     /// As [`levels`](Self::levels).
     pub fn decode(&self, cells: usize) -> Result<Vec<f64>, String> {
-        let lf = self.floor.log10();
+        let lf = math::log10(self.floor);
         Ok(self
             .levels(cells)?
             .into_iter()
@@ -109,7 +110,7 @@ fn level_probability(v: u16, lf: f64) -> f64 {
     if v == 0 {
         0.0
     } else {
-        10f64.powf(lf * (1.0 - (f64::from(v) - 1.0) / (TOP - 1.0)))
+        math::powf(10.0, lf * (1.0 - (f64::from(v) - 1.0) / (TOP - 1.0)))
     }
 }
 
@@ -121,7 +122,7 @@ mod tests {
     fn probabilities_come_back_within_the_stated_relative_error() {
         // Half a level is 15 / 65534 / 2 decades: 10^(1.14e-4) - 1 = 2.64e-4 relative.
         let probs: Vec<f64> = (0..2000)
-            .map(|i| 10f64.powf(-15.0 * f64::from(i) / 1999.0))
+            .map(|i| math::powf(10.0, -15.0 * f64::from(i) / 1999.0))
             .collect();
         let back = CompactPosterior::encode(&probs)
             .decode(probs.len())

@@ -69,8 +69,9 @@ def check(config: Config) -> Dict[str, Any]:
     [{"name", "kind"}]}]}``. Raises ``ConfigError``."""
 
 def kinds() -> Dict[str, List[str]]:
-    """The names a configuration may use, by registry: ``{"policy": [...]}``, the kinds of
-    ``[policies.NAME] kind = ...``."""
+    """The names a configuration may use, by registry, in registration order: ``"field"``
+    (``[scenario.field] model = ...``), ``"sensor"``, ``"term"`` (BLMPC's ``terms``) and
+    ``"policy"`` (``[policies.NAME] kind = ...``)."""
 
 class State:
     """What the robot knows when it decides: the argument of a policy written in Python.

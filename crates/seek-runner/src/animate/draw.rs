@@ -58,7 +58,7 @@ fn level(p: f64) -> usize {
     if !(p > 0.0) {
         return 0;
     }
-    let t = (p.log10() - LOG_FLOOR) / -LOG_FLOOR;
+    let t = (seek_core::math::log10(p) - LOG_FLOOR) / -LOG_FLOOR;
     (t.clamp(0.0, 1.0) * (RAMP_LEVELS - 1) as f64).round() as usize
 }
 
