@@ -139,7 +139,8 @@ fn every_policy_kind_runs_and_names_its_bad_parameters() {
             "entrotaxis",
             "space-aware-infotaxis",
             "thompson",
-            "random-walk"
+            "random-walk",
+            "tree-search"
         ]
     );
     let config = |kind: &str, extra: &str| {
