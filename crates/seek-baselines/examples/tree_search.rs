@@ -107,7 +107,10 @@ fn calibrate(scenario: &Scenario, case: &str, episodes: u64, seed: u64) -> Resul
         let feats = std::mem::take(&mut *rec.features.lock().expect("lock"));
         let total = r.trajectory_length as f64;
         for (k, (d, h)) in feats.into_iter().enumerate() {
-            rows.push(([1.0, d, h, seek_core::math::exp2(h - 1.0) - 0.5], total - k as f64));
+            rows.push((
+                [1.0, d, h, seek_core::math::exp2(h - 1.0) - 0.5],
+                total - k as f64,
+            ));
         }
     }
     let fit = |cols: &[usize]| -> (Vec<f64>, f64) {

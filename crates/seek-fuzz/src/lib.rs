@@ -69,7 +69,7 @@ fn asks_for_a_large_grid(table: &Table) -> bool {
 /// Parses and validates `bytes` as a configuration with the standard registry.
 ///
 /// # Panics
-/// When an error is not one line naming [`ORIGIN`], or a valid experiment cannot list its
+/// When an error is not one line naming the file (`fuzz.toml`), or a valid experiment cannot list its
 /// jobs or resolve itself.
 pub fn configuration(bytes: &[u8]) {
     let Ok(text) = std::str::from_utf8(bytes) else {

@@ -27,7 +27,7 @@ pub enum SolverKind {
     /// after `safety_node_limit` nodes (default [`DEFAULT_SAFETY_NODE_LIMIT`]) it returns
     /// its best plan so far with `proven_optimal = false` (deterministic: nodes are
     /// counted, time is not). For a search without any limit, give the policy
-    /// [`BranchAndBound::exact`] with [`BlmpcPolicy::with_solver`](crate::BlmpcPolicy::with_solver).
+    /// [`BranchAndBound::exact`](crate::BranchAndBound::exact) with [`BlmpcPolicy::with_solver`](crate::BlmpcPolicy::with_solver).
     #[default]
     BranchAndBound,
     /// `"exhaustive"`: the full scenario tree, the reference; `b^I` leaves, so only for

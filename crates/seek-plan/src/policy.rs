@@ -101,7 +101,7 @@ impl BlmpcPolicy {
     /// The steps of the next window: eq. (10), cut by the budget.
     ///
     /// # Errors
-    /// [`Error::Infeasible`] when not even one step fits the budget.
+    /// [`Error::Infeasible`](seek_policy::Error::Infeasible) when not even one step fits the budget.
     pub fn horizon(&self, state: &SearchState<'_>) -> Result<usize> {
         self.horizon_with_entropy(state, self.entropy(state))
     }

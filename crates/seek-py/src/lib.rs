@@ -1,10 +1,10 @@
 //! Python bindings of `seek`: the extension module `seek._seek`, which the Python package
 //! `seek` (under `python/`) re-exports.
 //!
-//! - [`run`]: `seek.run`, `seek.check` and `seek.kinds`, whole experiments as the command
+//! - `run`: `seek.run`, `seek.check` and `seek.kinds`, whole experiments as the command
 //!   line runs them, on the runner's library API;
-//! - [`config`]: a configuration from Python, a path or a dict;
-//! - [`errors`]: the exceptions, with the command line's messages.
+//! - `config`: a configuration from Python, a path or a dict;
+//! - `errors`: the exceptions, with the command line's messages.
 //!
 //! Every call that runs Rust for long releases the GIL. The module is built by maturin
 //! (`pip install crates/seek-py`); see `docs/python.md`.

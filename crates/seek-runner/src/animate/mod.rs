@@ -9,7 +9,7 @@
 //!
 //! Frames are drawn by plotters with the embedded DejaVu font and encoded by the `gif`
 //! crate on one fixed palette, each frame storing only the pixels that changed
-//! ([`encode`]); the output depends on the traces and options only, byte for byte.
+//! (`encode`); the output depends on the traces and options only, byte for byte.
 
 mod draw;
 mod encode;
