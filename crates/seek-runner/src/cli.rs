@@ -383,26 +383,36 @@ fn trace(args: TraceArgs, registry: &Registry) -> Result<()> {
     Ok(())
 }
 
-fn plot(args: PlotArgs, registry: &Registry) -> Result<()> {
-    if args.label.len() > args.traces.len() || args.color.len() > args.traces.len() {
+/// At most one `--label` and one `--color` per trace (`seek plot`, `seek animate`).
+fn check_labels_and_colours(traces: usize, labels: &[String], colours: &[String]) -> Result<()> {
+    if labels.len() > traces || colours.len() > traces {
         bail!(
-            "{} traces but {} --label and {} --color: at most one of each per trace",
-            args.traces.len(),
-            args.label.len(),
-            args.color.len()
+            "{traces} traces but {} --label and {} --color: at most one of each per trace",
+            labels.len(),
+            colours.len()
         );
     }
+    Ok(())
+}
+
+/// The colour of trace `i`: its `--color`, else the palette's.
+fn colour_of(i: usize, colours: &[String]) -> Result<plotters::style::RGBColor> {
+    match colours.get(i) {
+        Some(c) => parse_colour(c).with_context(|| {
+            format!("--color {c}: not a colour (a name such as red or green, or #rrggbb)")
+        }),
+        None => Ok(PALETTE[i % PALETTE.len()]),
+    }
+}
+
+fn plot(args: PlotArgs, registry: &Registry) -> Result<()> {
+    check_labels_and_colours(args.traces.len(), &args.label, &args.color)?;
     let mut series = Vec::with_capacity(args.traces.len());
     for (i, path) in args.traces.iter().enumerate() {
         let text = std::fs::read_to_string(path).with_context(|| path.display().to_string())?;
         let trace: TraceFile = serde_json::from_str(&text)
             .with_context(|| format!("{}: not a trace of seek trace", path.display()))?;
-        let colour = match args.color.get(i) {
-            Some(c) => parse_colour(c).with_context(|| {
-                format!("--color {c}: not a colour (a name such as red or green, or #rrggbb)")
-            })?,
-            None => PALETTE[i % PALETTE.len()],
-        };
+        let colour = colour_of(i, &args.color)?;
         let label = args.label.get(i).cloned().unwrap_or_else(|| {
             format!(
                 "{} ({} steps, {} measurements)",
@@ -430,23 +440,11 @@ fn plot(args: PlotArgs, registry: &Registry) -> Result<()> {
 }
 
 fn animate(args: AnimateArgs) -> Result<()> {
-    if args.label.len() > args.traces.len() || args.color.len() > args.traces.len() {
-        bail!(
-            "{} traces but {} --label and {} --color: at most one of each per trace",
-            args.traces.len(),
-            args.label.len(),
-            args.color.len()
-        );
-    }
+    check_labels_and_colours(args.traces.len(), &args.label, &args.color)?;
     let mut series = Vec::with_capacity(args.traces.len());
     for (i, path) in args.traces.iter().enumerate() {
         let trace = load_trace(path)?;
-        let colour = match args.color.get(i) {
-            Some(c) => parse_colour(c).with_context(|| {
-                format!("--color {c}: not a colour (a name such as red or green, or #rrggbb)")
-            })?,
-            None => PALETTE[i % PALETTE.len()],
-        };
+        let colour = colour_of(i, &args.color)?;
         series.push(AnimationSeries {
             timeline: Timeline::from_trace(&trace, path)?,
             label: args.label.get(i).cloned().unwrap_or(trace.policy),
