@@ -46,6 +46,9 @@ pub enum Error {
     /// A detection probability outside `[0, 1]`.
     #[error("detection must be in [0, 1], got {0}")]
     Detection(f64),
+    /// A likelihood exponent outside `(0, 1]`.
+    #[error("temper must be in (0, 1], got {0}")]
+    Temper(f64),
     /// A prior that is not a distribution over the grid.
     #[error("prior {0}")]
     Prior(String),

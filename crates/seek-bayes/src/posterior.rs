@@ -206,6 +206,44 @@ impl Posterior {
         self.update_in_log_space(&model.log_likelihoods(z, at), z, at)
     }
 
+    /// Eq. (9) with the likelihood raised to `temper` in `(0, 1]` (SPEC section 12's remedy
+    /// for a wrong model): `pi_k ~ pi_{k-1} p(z | theta)^temper`, computed in log space. A
+    /// tempered update trusts each measurement less, so one hit the model thinks all but
+    /// impossible cannot all but zero the true cell; `temper = 1` is [`Posterior::update`]
+    /// itself (the same code, the same bits). Returns the log of the tempered evidence.
+    ///
+    /// # Errors
+    /// As [`Posterior::update`], and [`Error::Temper`] for a `temper` outside `(0, 1]`.
+    pub fn update_tempered(
+        &mut self,
+        model: &ObservationModel,
+        at: Cell,
+        z: u32,
+        temper: f64,
+    ) -> Result<f64> {
+        if temper == 1.0 {
+            return self.update(model, at, z);
+        }
+        if !(temper > 0.0 && temper < 1.0) {
+            return Err(Error::Temper(temper));
+        }
+        self.check_model(model)?;
+        self.grid.check(at)?;
+        model.check_outcome(z)?;
+        let log_likelihood = model.log_likelihoods(z, at);
+        let (w, h) = (self.grid.width(), self.grid.height());
+        let mut tempered = Vec::with_capacity(self.grid.len());
+        for y in 0..h {
+            tempered.extend(log_likelihood.row(y).iter().map(|&ll| temper * ll));
+        }
+        debug_assert_eq!(tempered.len(), w * h);
+        let rows = GridRows::Dense {
+            grid: self.grid,
+            values: tempered,
+        };
+        self.update_in_log_space(&rows, z, at)
+    }
+
     /// Eq. (9) in two in-place passes: the product `pi l` formed over the prior and summed,
     /// then scaled by one over the sum. For a likelihood that cannot make the evidence
     /// underflow. Same products, summation order and scaling as

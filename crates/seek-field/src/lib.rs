@@ -59,8 +59,9 @@ pub use exponential::{Exponential, ExponentialParams};
 pub use field::Field;
 pub use plume::{Plume, PlumeParams};
 pub use poisson::{ln_factorial, poisson_log_pmf, poisson_tail_log};
+pub use sample::poisson_sample;
 pub use seek_core::ParamError;
-pub use sensor::{BinarySensor, PoissonSensor, Sensor, TruncatedSensor};
+pub use sensor::{BinarySensor, PoissonSensor, Sensor, TruncatedSensor, WithBackground};
 pub use sensor_params::{BinaryParams, PoissonParams, TruncatedParams};
 
 // The README's example runs with the doc tests, so the registry page cannot drift.

@@ -18,7 +18,7 @@ const KNUTH_MAX: f64 = 12.0;
 
 /// One draw of `Z ~ Poisson(mean)`; `0` for a mean that is not positive (or NaN), and
 /// `u32::MAX` for a mean so large that counts do not fit (`mean > 4e9`) or infinite.
-pub(crate) fn poisson_sample(mean: f64, rng: &mut dyn Rng) -> u32 {
+pub fn poisson_sample(mean: f64, rng: &mut dyn Rng) -> u32 {
     if !(mean > 0.0) {
         return 0;
     }

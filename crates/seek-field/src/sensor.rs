@@ -38,6 +38,61 @@ pub trait Sensor: Send + Sync + Debug {
     }
 }
 
+/// A sensor that also registers false alarms: `background` hits per second added to the rate
+/// of every cell (SPEC section 12's remedy for a wrong model: no hit is impossible anywhere,
+/// so one hit the field says cannot happen does not zero a cell for good).
+/// `p(z | rate) = p_inner(z | rate + background)`.
+#[derive(Debug, Clone)]
+pub struct WithBackground {
+    inner: std::sync::Arc<dyn Sensor>,
+    background: f64,
+}
+
+impl WithBackground {
+    /// `inner` with `background` hits per second everywhere.
+    ///
+    /// # Errors
+    /// `background` not a finite number `>= 0`.
+    pub fn new(inner: std::sync::Arc<dyn Sensor>, background: f64) -> Result<Self, ParamError> {
+        if !(background >= 0.0 && background.is_finite()) {
+            return Err(ParamError::new(
+                "background",
+                background,
+                "must be a finite number >= 0",
+            ));
+        }
+        Ok(Self { inner, background })
+    }
+
+    /// Hits per second added everywhere.
+    #[must_use]
+    pub fn background(&self) -> f64 {
+        self.background
+    }
+}
+
+impl Sensor for WithBackground {
+    fn dt(&self) -> f64 {
+        self.inner.dt()
+    }
+
+    fn categories(&self) -> Option<u32> {
+        self.inner.categories()
+    }
+
+    fn log_likelihood(&self, z: u32, rate: f64) -> f64 {
+        self.inner.log_likelihood(z, rate + self.background)
+    }
+
+    fn sample(&self, rate: f64, rng: &mut dyn Rng) -> u32 {
+        self.inner.sample(rate + self.background, rng)
+    }
+
+    fn outcome_count(&self, max_rate: f64, tail: f64) -> u32 {
+        self.inner.outcome_count(max_rate + self.background, tail)
+    }
+}
+
 /// Counts `z ~ Poisson(rate * dt)`, eq. (6).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoissonSensor {

@@ -66,6 +66,39 @@ enum Command {
     Animate(AnimateArgs),
     /// Write one self-contained HTML viewer of a trace (time slider, play, hover).
     View(ViewArgs),
+    /// Record a world's concentration movie (.npy, and optionally an animated GIF): what a
+    /// replay world reads back.
+    World(WorldArgs),
+}
+
+#[derive(Debug, Args)]
+struct WorldArgs {
+    /// The configuration (TOML) whose [scenario.world] to record.
+    config: PathBuf,
+    /// The scenario's label (needed when the configuration has a sweep).
+    #[arg(long, value_name = "LABEL")]
+    scenario: Option<String>,
+    /// The episode whose world stream and source to record.
+    #[arg(long, value_name = "I", default_value_t = 0)]
+    episode: u64,
+    /// Frames to record.
+    #[arg(long, value_name = "N")]
+    frames: usize,
+    /// Seconds per frame.
+    #[arg(long, value_name = "S", default_value_t = 1.0)]
+    frame_time: f64,
+    /// The movie: a float32 NumPy file of shape (frames, rows = y, columns = x).
+    #[arg(long, value_name = "FILE.npy")]
+    out: PathBuf,
+    /// Also an animated GIF of the movie.
+    #[arg(long, value_name = "FILE.gif")]
+    gif: Option<PathBuf>,
+    /// Pixels per cell in the GIF.
+    #[arg(long, value_name = "P", default_value_t = 4, value_parser = at_least_one)]
+    scale: usize,
+    /// Master seed, instead of the configuration's.
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
 }
 
 #[derive(Debug, Args)]
@@ -383,6 +416,41 @@ fn trace(args: TraceArgs, registry: &Registry) -> Result<()> {
     Ok(())
 }
 
+fn world(args: WorldArgs, registry: &Registry) -> Result<()> {
+    let experiment = load_experiment(&args.config, overrides(None, args.seed), registry)?;
+    let recording = crate::movie::record(
+        &experiment,
+        args.scenario.as_deref(),
+        args.episode,
+        args.frames,
+        args.frame_time,
+    )?;
+    // Both files or neither: the GIF is encoded before anything is written.
+    let gif = match &args.gif {
+        Some(_) => Some(crate::movie::encode_gif(&recording, args.scale, 10)?),
+        None => None,
+    };
+    for path in std::iter::once(&args.out).chain(args.gif.as_ref()) {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+        }
+    }
+    crate::movie::write_npy(&recording, &args.out)?;
+    println!(
+        "movie: {} ({} frames of {} s, {} x {} cells)",
+        args.out.display(),
+        recording.frames.len(),
+        recording.frame_time,
+        recording.grid.width(),
+        recording.grid.height()
+    );
+    if let (Some(path), Some(bytes)) = (&args.gif, gif) {
+        crate::files::write_atomic(path, &bytes)?;
+        println!("gif: {}", path.display());
+    }
+    Ok(())
+}
+
 /// At most one `--label` and one `--color` per trace (`seek plot`, `seek animate`).
 fn check_labels_and_colours(traces: usize, labels: &[String], colours: &[String]) -> Result<()> {
     if labels.len() > traces || colours.len() > traces {
@@ -563,6 +631,7 @@ pub fn main(registry: Registry) -> ExitCode {
         Command::Check(a) => check(a, &registry),
         Command::Animate(a) => animate(a),
         Command::View(a) => view(a),
+        Command::World(a) => world(a, &registry),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

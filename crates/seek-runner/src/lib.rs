@@ -64,6 +64,7 @@ mod experiment;
 pub mod files;
 pub mod lock;
 pub mod merge;
+pub mod movie;
 pub mod plot;
 mod record;
 pub mod registry;

@@ -10,13 +10,14 @@ use rand::{Rng, RngExt};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use seek_bayes::Posterior;
+use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, VisitCounts};
 use seek_policy::{Plan, Policy, SearchState};
 
 use crate::initial::positive_first_hit_distribution;
 use crate::scenario::{InitialMeasurement, Scenario};
 use crate::seeds::EpisodeSeeds;
+use crate::world::{Picture, WorldRun};
 use crate::{Error, Result};
 
 /// The metrics of one episode (SPEC section 7; the names are fixed).
@@ -158,6 +159,7 @@ pub struct Episode {
     elapsed: f64,
     unproven_plans: usize,
     status: Status,
+    world: Box<dyn WorldRun>,
     noise: ChaCha8Rng,
     policy_rng: ChaCha8Rng,
     clock: Instant,
@@ -193,14 +195,18 @@ impl Episode {
         // source: the prior excludes it, and no source is ever placed there.
         let (start, placed) = scenario.place(&mut world);
         let posterior = Posterior::uniform_except(grid, &[start])?;
-        let (source, first) = match placed {
+        let dt = scenario.costs.measurement_time;
+        let (source, first, truth) = match placed {
             Some(source) => {
-                let rate = model.rate(source, start);
-                let z = match scenario.initial_measurement {
-                    InitialMeasurement::Sampled => model.sensor().sample(rate, &mut noise),
-                    InitialMeasurement::Positive => positive_sample(scenario, rate, &mut world)?,
+                let mut truth = scenario.world.begin(source, seeds.world_run_rng());
+                let z = match (scenario.initial_measurement, scenario.world.model()) {
+                    (InitialMeasurement::Positive, Some(world_model)) => {
+                        let rate = world_model.rate(source, start);
+                        positive_sample(world_model, rate, &mut world)?
+                    }
+                    _ => truth.measure(start, 0.0, dt, &mut noise),
                 };
-                (source, z)
+                (source, z, truth)
             }
             None => {
                 // Source from the belief after the first measurement (SPEC section 10).
@@ -214,7 +220,12 @@ impl Episode {
                 };
                 let mut belief = posterior.clone();
                 belief.update(model, start, z)?;
-                (belief.sample(&mut world), z)
+                let source = belief.sample(&mut world);
+                (
+                    source,
+                    z,
+                    scenario.world.begin(source, seeds.world_run_rng()),
+                )
             }
         };
         observer.on_start(start, source, &posterior);
@@ -233,6 +244,7 @@ impl Episode {
             elapsed: 0.0,
             unproven_plans: 0,
             status: Status::Running,
+            world: truth,
             noise,
             policy_rng: seeds.policy_rng(),
             clock,
@@ -282,6 +294,14 @@ impl Episode {
     #[must_use]
     pub fn source(&self) -> Cell {
         self.source
+    }
+
+    /// What the world looks like at `time` (at or after the last measurement), for plots:
+    /// the puffs of a puff world, the frame of a replayed movie; `None` for a model world.
+    /// The world's run is copied, so the episode itself does not move on.
+    #[must_use]
+    pub fn world_picture(&self, time: f64) -> Option<Picture> {
+        self.world.clone_run().picture(time)
     }
 
     /// Visits of every cell so far, the start included.
@@ -416,10 +436,12 @@ impl Episode {
                 return Ok(());
             }
         }
-        let model = self.scenario.model.as_ref();
-        let z = model
-            .sensor()
-            .sample(model.rate(self.source, self.robot), &mut self.noise);
+        let z = self.world.measure(
+            self.robot,
+            self.elapsed,
+            self.scenario.costs.measurement_time,
+            &mut self.noise,
+        );
         self.measure(z, observer)
     }
 
@@ -428,8 +450,12 @@ impl Episode {
     fn measure(&mut self, z: u32, observer: &mut dyn Observer) -> Result<()> {
         self.measurements += 1;
         self.elapsed += self.scenario.costs.measurement_time;
-        self.posterior
-            .update(self.scenario.model.as_ref(), self.robot, z)?;
+        self.posterior.update_tempered(
+            self.scenario.model.as_ref(),
+            self.robot,
+            z,
+            self.scenario.temper,
+        )?;
         observer.on_measurement(self.elapsed, self.robot, z, &self.posterior);
         if self.elapsed >= self.scenario.max_time {
             self.status = Status::OutOfTime;
@@ -467,9 +493,9 @@ fn search_state<'a>(
 /// # Errors
 /// [`Error::Episode`] when no hit is possible at `rate` (a source placed where the start
 /// cannot sense it, so "positive" cannot be honoured).
-fn positive_sample(scenario: &Scenario, rate: f64, rng: &mut dyn Rng) -> Result<u32> {
-    let sensor = scenario.model.sensor();
-    let n = scenario.model.outcome_count().max(2);
+fn positive_sample(model: &ObservationModel, rate: f64, rng: &mut dyn Rng) -> Result<u32> {
+    let sensor = model.sensor();
+    let n = model.outcome_count().max(2);
     let weights: Vec<f64> = (1..n).map(|z| sensor.likelihood(z, rate)).collect();
     categorical(&weights, rng)
         .map(|i| i as u32 + 1)

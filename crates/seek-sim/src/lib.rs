@@ -68,6 +68,7 @@ mod initial;
 mod scenario;
 mod seeds;
 mod trace;
+pub mod world;
 
 pub use episode::{Episode, EpisodeResult, Observer, Status, run_episode, run_episode_observed};
 pub use error::{Error, Result};
@@ -76,6 +77,7 @@ pub use initial::positive_first_hit_distribution;
 pub use scenario::{InitialMeasurement, Placement, Scenario, ScenarioBuilder, SourcePlacement};
 pub use seeds::{EpisodeSeeds, stream_seed};
 pub use trace::{Trace, TraceEvent, TraceRecorder};
+pub use world::{ModelWorld, Movie, Picture, PuffParams, PuffWorld, ReplayWorld, World, WorldRun};
 
 // The README's example runs with the doc tests, so the registry page cannot drift.
 #[cfg(doctest)]

@@ -7,6 +7,7 @@ use seek_bayes::ObservationModel;
 use seek_core::{Cell, Motion, ParamError};
 use seek_policy::Costs;
 
+use crate::world::{ModelWorld, World};
 use crate::{Error, Result};
 
 /// Where the robot starts.
@@ -46,6 +47,8 @@ pub enum InitialMeasurement {
 #[derive(Debug, Clone)]
 pub struct ScenarioBuilder {
     model: Arc<ObservationModel>,
+    world: Option<Arc<dyn World>>,
+    temper: f64,
     motion: Motion,
     move_time: f64,
     detection: f64,
@@ -61,6 +64,8 @@ pub struct ScenarioBuilder {
 #[derive(Debug, Clone)]
 pub struct Scenario {
     pub(crate) model: Arc<ObservationModel>,
+    pub(crate) world: Arc<dyn World>,
+    pub(crate) temper: f64,
     pub(crate) motion: Motion,
     pub(crate) costs: Costs,
     pub(crate) detection: f64,
@@ -89,6 +94,8 @@ impl Scenario {
     pub fn new(model: Arc<ObservationModel>, motion: Motion) -> ScenarioBuilder {
         ScenarioBuilder {
             model,
+            world: None,
+            temper: 1.0,
             motion,
             move_time: 1.0,
             detection: 1.0,
@@ -105,6 +112,19 @@ impl Scenario {
     #[must_use]
     pub fn model(&self) -> &Arc<ObservationModel> {
         &self.model
+    }
+
+    /// The world the measurements come from: the model itself unless
+    /// [`ScenarioBuilder::with_world`] gave another.
+    #[must_use]
+    pub fn world(&self) -> &Arc<dyn World> {
+        &self.world
+    }
+
+    /// The exponent of the likelihood in the estimator's update (1: eq. (9) as it is).
+    #[must_use]
+    pub fn temper(&self) -> f64 {
+        self.temper
     }
 
     /// The motion model.
@@ -185,6 +205,22 @@ impl Scenario {
 }
 
 impl ScenarioBuilder {
+    /// The truth the measurements are drawn from (SPEC section 12); without it, the robot's
+    /// own model.
+    #[must_use]
+    pub fn with_world(mut self, world: Arc<dyn World>) -> Self {
+        self.world = Some(world);
+        self
+    }
+
+    /// The likelihood's exponent in the estimator's update, in `(0, 1]`
+    /// (`scenario.sensor.temper`, SPEC section 12); default 1.
+    #[must_use]
+    pub fn with_temper(mut self, temper: f64) -> Self {
+        self.temper = temper;
+        self
+    }
+
     /// Seconds per step (`scenario.move_time`).
     #[must_use]
     pub fn with_move_time(mut self, move_time: f64) -> Self {
@@ -310,7 +346,47 @@ impl ScenarioBuilder {
                 "needs a translation-invariant field when scenario.source = \"posterior\"",
             ));
         }
+        if !(self.temper > 0.0 && self.temper <= 1.0) {
+            return Err(parameter("temper", self.temper, "must be in (0, 1]"));
+        }
+        let world = match self.world {
+            Some(world) => {
+                if let Some(g) = world.grid() {
+                    if g != grid {
+                        return Err(parameter(
+                            "world",
+                            format!("a world on a {} x {} grid", g.width(), g.height()),
+                            format!(
+                                "must be on the model's grid, {} x {}",
+                                grid.width(),
+                                grid.height()
+                            ),
+                        ));
+                    }
+                }
+                if !world.is_model_itself() && self.source == SourcePlacement::Posterior {
+                    return Err(parameter(
+                        "source",
+                        "\"posterior\"",
+                        "draws the source from the robot's own model: with a world, place it (a cell or \"uniform\")",
+                    ));
+                }
+                if world.model().is_none()
+                    && self.initial_measurement == InitialMeasurement::Positive
+                {
+                    return Err(parameter(
+                        "initial_measurement",
+                        "\"positive\"",
+                        "needs a world of kind \"model\" (a hit is conditioned on the world's sensor)",
+                    ));
+                }
+                world
+            }
+            None => Arc::new(ModelWorld::itself(Arc::clone(&self.model))) as Arc<dyn World>,
+        };
         let scenario = Scenario {
+            world,
+            temper: self.temper,
             costs: Costs {
                 move_time: self.move_time,
                 measurement_time: self.model.sensor().dt(),

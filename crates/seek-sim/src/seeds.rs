@@ -63,6 +63,14 @@ impl EpisodeSeeds {
         Self::rng(self.world, 0)
     }
 
+    /// The world's own randomness (puffs, the wind's meander): from the world seed, so every
+    /// policy of a scenario meets the same world, on a stream of its own, so placement
+    /// draws are those of a scenario without a world.
+    #[must_use]
+    pub fn world_run_rng(self) -> ChaCha8Rng {
+        Self::rng(self.world, 3)
+    }
+
     pub(crate) fn sensor_rng(self) -> ChaCha8Rng {
         Self::rng(self.run, 1)
     }

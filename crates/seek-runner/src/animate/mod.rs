@@ -12,7 +12,7 @@
 //! (`encode`); the output depends on the traces and options only, byte for byte.
 
 mod draw;
-mod encode;
+pub(crate) mod encode;
 
 use std::path::Path;
 

@@ -58,6 +58,9 @@ pub fn parse_experiment(
     registry: &Registry,
 ) -> Result<Experiment> {
     let (doc, document) = Document::parse(text, origin)?;
+    // A world's relative paths start at the configuration's folder (`origin` is its path
+    // when it was read from a file; otherwise the working directory).
+    let base_dir = Path::new(origin).parent().unwrap_or(Path::new(""));
     let mut base = document.clone();
     let sweep = base.remove("sweep");
     let raws =
@@ -74,8 +77,8 @@ pub fn parse_experiment(
             raw.table
                 .insert("seed".into(), Value::Integer(clamp_i64(s)));
         }
-        let (params, variant) =
-            build_variant(&raw, registry).map_err(|p| locate(&doc, &document, Some(&raw), p))?;
+        let (params, variant) = build_variant(&raw, registry, base_dir)
+            .map_err(|p| locate(&doc, &document, Some(&raw), p))?;
         if first.is_none() {
             first = Some(params);
         }

@@ -1,6 +1,7 @@
 //! `[scenario]`: the world of an experiment as it reads in TOML (SPEC sections 9 and 10).
 
 use std::fmt;
+use std::path::Path;
 use std::sync::Arc;
 
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
@@ -8,11 +9,13 @@ use serde::{Deserialize, Serialize, Serializer};
 
 use seek_bayes::ObservationModel;
 use seek_core::{Cell, Connectivity, Grid, Motion};
-use seek_sim::{InitialMeasurement, Placement, Scenario, SourcePlacement};
+use seek_sim::{InitialMeasurement, ModelWorld, Placement, Scenario, SourcePlacement, World};
+
+use toml::{Table, Value};
 
 use super::model::ModelSpec;
 use super::problem::Problem;
-use crate::registry::{Kinds, Registry, TableError};
+use crate::registry::{Kinds, Registry, TableError, WorldContext, build_sensor};
 
 /// Where the source is: `[x, y]`, `"uniform"` or `"posterior"` (`scenario.source`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -194,8 +197,14 @@ pub struct ScenarioParams {
     /// without `model` is of the registry's default model, `plume`).
     pub field: ModelSpec,
     /// `[scenario.sensor]`: a sensor model of the registry and its parameters (default
-    /// `poisson`).
+    /// `poisson`), with the estimator's remedies for a wrong model, `background` and
+    /// `temper` (SPEC section 12; absent, off).
     pub sensor: ModelSpec,
+    /// `[scenario.world]`: the truth that generates the measurements (SPEC section 12), a
+    /// world kind of the registry (`kind`, default `model`) and its keys; absent, the
+    /// world is the model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world: Option<Table>,
 }
 
 /// Builds `spec` with `kinds`; errors are about the table at `table` (`scenario.field`).
@@ -215,6 +224,28 @@ fn build_model<T: ?Sized + 'static>(
     Ok((Arc::from(built.value), resolved))
 }
 
+/// A sensor table's `temper` (the likelihood's exponent in eq. (9)), removed from `params`.
+fn take_temper(params: &mut Table) -> Result<Option<f64>, TableError> {
+    let Some(v) = params.remove("temper") else {
+        return Ok(None);
+    };
+    let t = v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+    match t {
+        Some(t) if t > 0.0 && t <= 1.0 => Ok(Some(t)),
+        Some(t) => Err(TableError::at(
+            "temper",
+            format!("must be in (0, 1], got {t}"),
+        )),
+        None => Err(TableError::at(
+            "temper",
+            format!(
+                "must be a number in (0, 1], not a {}",
+                crate::registry::type_name(&v)
+            ),
+        )),
+    }
+}
+
 impl ScenarioParams {
     /// Builds the models with the registry's field and sensor entries and checks every
     /// parameter once, into the simulator's [`Scenario`]; also returns these parameters with
@@ -223,14 +254,77 @@ impl ScenarioParams {
     ///
     /// # Errors
     /// A [`Problem`] naming the offending `scenario.*` key.
+    #[cfg(test)]
     pub(crate) fn validate(&self, registry: &Registry) -> Result<(Scenario, Self), Problem> {
+        self.validate_in(registry, Path::new("."))
+    }
+
+    /// [`ScenarioParams::validate`] with `base`, the configuration's folder, where a
+    /// world's relative paths start.
+    ///
+    /// # Errors
+    /// As [`ScenarioParams::validate`].
+    pub(crate) fn validate_in(
+        &self,
+        registry: &Registry,
+        base: &Path,
+    ) -> Result<(Scenario, Self), Problem> {
         let [w, h] = self.grid;
         let grid = Grid::new(w, h).map_err(|e| Problem::new("scenario.grid", e.to_string()))?;
         let (field, field_spec) = build_model(&registry.fields, &self.field, "scenario.field")?;
-        let (sensor, sensor_spec) =
-            build_model(&registry.sensors, &self.sensor, "scenario.sensor")?;
-        let model = ObservationModel::new(grid, field, sensor)
+        // The estimator's remedies are keys of the sensor table but not of any sensor model.
+        let mut plain = self.sensor.clone();
+        let temper =
+            take_temper(&mut plain.params).map_err(|e| Problem::in_table("scenario.sensor", e))?;
+        let background = plain.params.remove("background");
+        let (sensor, sensor_spec) = build_model(&registry.sensors, &plain, "scenario.sensor")?;
+        let mut robot_sensor = self.sensor.clone();
+        robot_sensor.params = sensor_spec.params.clone();
+        if let Some(b) = background {
+            robot_sensor.params.insert("background".into(), b);
+        }
+        let robot = if robot_sensor.params.contains_key("background") {
+            build_sensor(&registry.sensors, &robot_sensor)
+                .map_err(|e| Problem::in_table("scenario.sensor", e))?
+                .0
+        } else {
+            Arc::clone(&sensor)
+        };
+        if let Some(t) = temper {
+            robot_sensor.params.insert("temper".into(), Value::Float(t));
+        }
+        let model = ObservationModel::new(grid, Arc::clone(&field), robot)
             .map_err(|e| Problem::new("scenario.field", e.to_string()))?;
+        // The world: the table's, or the model itself (without the estimator's background,
+        // which is the robot's allowance for error, not a property of the world).
+        let mut resolved_world = None;
+        let world: Option<Arc<dyn World>> = match &self.world {
+            Some(table) => {
+                let context = WorldContext {
+                    grid,
+                    field: field_spec.clone(),
+                    sensor: sensor_spec.clone(),
+                    base: base.to_path_buf(),
+                    fields: registry.fields.clone(),
+                    sensors: registry.sensors.clone(),
+                };
+                let (kind, built) = registry
+                    .worlds
+                    .build_tagged(table, &context)
+                    .map_err(|e| Problem::in_table("scenario.world", e))?;
+                let mut params = Table::new();
+                params.insert("kind".into(), Value::String(kind));
+                params.extend(built.params);
+                resolved_world = Some(params);
+                Some(Arc::from(built.value))
+            }
+            None if robot_sensor.params.contains_key("background") => {
+                let truth = ObservationModel::new(grid, field, sensor)
+                    .map_err(|e| Problem::new("scenario.field", e.to_string()))?;
+                Some(Arc::new(ModelWorld::itself(Arc::new(truth))))
+            }
+            None => None,
+        };
         let cell = |[x, y]: [usize; 2]| Cell::new(x, y);
         let mut builder = Scenario::new(Arc::new(model), Motion::new(self.connectivity, self.stay))
             .with_source(match self.source {
@@ -254,13 +348,20 @@ impl ScenarioParams {
         if let Some(n) = self.max_steps {
             builder = builder.with_max_steps(n);
         }
+        if let Some(world) = world {
+            builder = builder.with_world(world);
+        }
+        if let Some(t) = temper {
+            builder = builder.with_temper(t);
+        }
         let scenario = builder.validate().map_err(|e| match e {
             seek_sim::Error::Param(e) => Problem::in_table("scenario", TableError::from(e)),
             other => Problem::new("scenario", other.to_string()),
         })?;
         let resolved = Self {
             field: field_spec,
-            sensor: sensor_spec,
+            sensor: robot_sensor,
+            world: resolved_world,
             ..self.clone()
         };
         Ok((scenario, resolved))

@@ -116,6 +116,7 @@ fn build_policies(policies: &Table, registry: &Registry) -> Result<Vec<NamedPoli
 pub(crate) fn build_variant(
     raw: &RawVariant,
     registry: &Registry,
+    base: &std::path::Path,
 ) -> Result<(VariantParams, Variant), Problem> {
     let params = deserialize_variant(&raw.table)?;
     check_name("name", &params.name, true)?;
@@ -128,7 +129,7 @@ pub(crate) fn build_variant(
             "must be a non-empty label without control characters",
         ));
     }
-    let (scenario, resolved) = params.scenario.validate(registry)?;
+    let (scenario, resolved) = params.scenario.validate_in(registry, base)?;
     let policies = build_policies(&params.policies, registry)?;
     let variant = Variant {
         label: raw.label.clone(),

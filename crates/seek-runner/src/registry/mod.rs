@@ -43,6 +43,7 @@
 
 mod kinds;
 mod standard;
+mod worlds;
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -51,8 +52,11 @@ use seek_core::ParamError;
 use seek_field::{Field, Sensor};
 use seek_plan::{BlmpcParams, RewardTerm};
 use seek_policy::Policy;
+use seek_sim::World;
 
 pub use kinds::{Built, Kinds, Seg, TableError, from_table, type_name};
+pub(crate) use worlds::build_sensor;
+pub use worlds::{WorldContext, encode_movie, read_movie};
 
 /// The four registries a configuration's names are looked up in.
 #[derive(Debug, Clone)]
@@ -66,6 +70,9 @@ pub struct Registry {
     /// `[policies.X] kind = NAME`; a policy is given the whole registry (BLMPC looks up its
     /// terms there).
     pub policies: Kinds<dyn Policy, Registry>,
+    /// `[scenario.world] kind = NAME` (SPEC section 12); a world is given the robot's model
+    /// as resolved and the configuration's folder.
+    pub worlds: Kinds<dyn World, WorldContext>,
 }
 
 impl Registry {
@@ -77,6 +84,7 @@ impl Registry {
             sensors: Kinds::new("sensor model", "model"),
             terms: Kinds::new("reward term", "term"),
             policies: Kinds::new("policy kind", "kind"),
+            worlds: Kinds::new("world kind", "kind"),
         }
     }
 
@@ -84,7 +92,8 @@ impl Registry {
     /// `poisson` (the default), `binary` and `truncated`; terms `detection`, `terminal` and
     /// `information`; policies `blmpc` (SPEC section 5) and the baselines of section 6,
     /// `expected-rate`, `infotaxis`, `entrotaxis`, `space-aware-infotaxis`, `thompson`,
-    /// `random-walk`.
+    /// `random-walk`, `tree-search`; worlds `model` (the default), `puff` and `replay`
+    /// (SPEC section 12).
     #[must_use]
     pub fn standard() -> Self {
         standard::register(Self::empty())
@@ -146,6 +155,20 @@ impl Registry {
         self
     }
 
+    /// With a world kind: `[scenario.world] kind = "name"` deserialises into `P` (without
+    /// `kind`), which `build` validates into the world, given the robot's model and the
+    /// configuration's folder.
+    #[must_use]
+    pub fn with_world<P: DeserializeOwned + Serialize>(
+        mut self,
+        name: &str,
+        description: &str,
+        build: impl Fn(P, &WorldContext) -> Result<Box<dyn World>, ParamError> + Send + Sync + 'static,
+    ) -> Self {
+        self.worlds.register(name, description, build);
+        self
+    }
+
     /// Every registry's entries, one line each, for `seek check --list`.
     #[must_use]
     pub fn describe(&self) -> String {
@@ -181,6 +204,11 @@ impl Registry {
             "BLMPC reward terms (terms = [{ term = ... }]):",
             self.terms.entries().collect(),
             None,
+        );
+        section(
+            "worlds ([scenario.world] kind = ...):",
+            self.worlds.entries().collect(),
+            self.worlds.default_name(),
         );
         out
     }

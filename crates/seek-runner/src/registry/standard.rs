@@ -59,6 +59,7 @@ pub(super) fn register(registry: Registry) -> Registry {
             "weight H(pi_k) for the closing measurement (problem 5)",
             |p: InformationTermParams, _: &BlmpcParams| Ok(Box::new(p.validate()?)),
         );
+    super::worlds::register(&mut registry.worlds);
     registry.fields.set_default("plume");
     registry.sensors.set_default("poisson");
     registry.policies.register_table(

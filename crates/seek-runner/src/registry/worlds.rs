@@ -1,0 +1,316 @@
+//! The worlds of SPEC section 12 (`[scenario.world] kind = ...`): the model with keys changed,
+//! the puff plume, and the replay of a recorded movie.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::Deserialize;
+use toml::{Table, Value};
+
+use seek_bayes::ObservationModel;
+use seek_core::Grid;
+use seek_field::{Field, Sensor, WithBackground};
+use seek_sim::{ModelWorld, Movie, PuffParams, ReplayWorld, World};
+
+use super::{Built, Kinds, Seg, TableError, from_table, type_name};
+use crate::config::ModelSpec;
+
+/// What a world is built against: the robot's model as the configuration resolved it, and
+/// where relative paths start.
+#[derive(Debug, Clone)]
+pub struct WorldContext {
+    /// The scenario's grid.
+    pub grid: Grid,
+    /// The robot's `[scenario.field]`, every key resolved.
+    pub field: ModelSpec,
+    /// The robot's `[scenario.sensor]`, every key resolved, without the estimator's remedies
+    /// (`background`, `temper`).
+    pub sensor: ModelSpec,
+    /// The folder of the configuration file: a replay's `path` is relative to it.
+    pub base: PathBuf,
+    /// The field models a world of kind `model` may name.
+    pub fields: Kinds<dyn Field>,
+    /// The sensor models a world of kind `model` may name.
+    pub sensors: Kinds<dyn Sensor>,
+}
+
+/// The model's table with the world's keys written over it: the same model unless the
+/// world names another (`model = "exponential"`), whose keys then start from its defaults.
+fn overlay(base: &ModelSpec, over: Option<&Value>, key: &str) -> Result<ModelSpec, TableError> {
+    let Some(over) = over else {
+        return Ok(base.clone());
+    };
+    let Some(over) = over.as_table() else {
+        return Err(TableError::at(
+            key,
+            format!(
+                "must be a table of keys to change, not a {}",
+                type_name(over)
+            ),
+        ));
+    };
+    let mut spec = base.clone();
+    if let Some(model) = over.get("model") {
+        let Some(model) = model.as_str() else {
+            return Err(TableError::at("model", "must be a model name (a string)")
+                .within([Seg::Key(key.into())]));
+        };
+        if model != base.model {
+            spec = ModelSpec::named(model);
+        }
+    }
+    for (k, v) in over {
+        if k != "model" {
+            spec.params.insert(k.clone(), v.clone());
+        }
+    }
+    Ok(spec)
+}
+
+/// A sensor table's `background` (hits per second added everywhere), removed from `params`.
+///
+/// # Errors
+/// `background` not a finite number `>= 0`.
+pub(crate) fn take_background(params: &mut Table) -> Result<Option<f64>, TableError> {
+    let Some(v) = params.remove("background") else {
+        return Ok(None);
+    };
+    let b = v
+        .as_float()
+        .or_else(|| v.as_integer().map(|i| i as f64))
+        .ok_or_else(|| {
+            TableError::at(
+                "background",
+                format!(
+                    "must be a number of hits per second, not a {}",
+                    type_name(&v)
+                ),
+            )
+        })?;
+    if !(b >= 0.0 && b.is_finite()) {
+        return Err(TableError::at(
+            "background",
+            format!("must be a finite number >= 0, got {b}"),
+        ));
+    }
+    Ok(Some(b))
+}
+
+/// The sensor of `spec`, with its `background` when it has one.
+pub(crate) fn build_sensor(
+    sensors: &Kinds<dyn Sensor>,
+    spec: &ModelSpec,
+) -> Result<(Arc<dyn Sensor>, Table), TableError> {
+    let mut params = spec.params.clone();
+    let background = take_background(&mut params)?;
+    let built = sensors.build(&spec.model, &params, &())?;
+    let mut resolved = built.params;
+    let sensor: Arc<dyn Sensor> = Arc::from(built.value);
+    match background {
+        Some(b) => {
+            resolved.insert("background".into(), Value::Float(b));
+            Ok((Arc::new(WithBackground::new(sensor, b)?), resolved))
+        }
+        None => Ok((sensor, resolved)),
+    }
+}
+
+/// `kind = "model"`: the robot's model with the keys of `[scenario.world.field]` and
+/// `[scenario.world.sensor]` changed.
+pub(super) fn model_world(
+    table: &Table,
+    ctx: &WorldContext,
+) -> Result<Built<dyn World>, TableError> {
+    if let Some(k) = table.keys().find(|k| *k != "field" && *k != "sensor") {
+        return Err(TableError::at(
+            k,
+            "unknown key: a world of kind \"model\" takes a field and a sensor table of keys to change",
+        ));
+    }
+    let field_spec = overlay(&ctx.field, table.get("field"), "field")?;
+    let sensor_spec = overlay(&ctx.sensor, table.get("sensor"), "sensor")?;
+    if sensor_spec.params.contains_key("temper") {
+        return Err(TableError::at(
+            "temper",
+            "is the estimator's remedy: set it in [scenario.sensor], a world has none",
+        )
+        .within([Seg::Key("sensor".into())]));
+    }
+    let field = ctx
+        .fields
+        .build(&field_spec.model, &field_spec.params, &())
+        .map_err(|e| e.within([Seg::Key("field".into())]))?;
+    let (sensor, sensor_params) = build_sensor(&ctx.sensors, &sensor_spec)
+        .map_err(|e| e.within([Seg::Key("sensor".into())]))?;
+    let model = ObservationModel::new(ctx.grid, Arc::from(field.value), sensor)
+        .map_err(|e| TableError::at("field", e.to_string()))?;
+    let mut resolved = Table::new();
+    resolved.insert(
+        "field".into(),
+        Value::Table(
+            ModelSpec {
+                model: field_spec.model,
+                params: field.params,
+            }
+            .to_table(),
+        ),
+    );
+    resolved.insert(
+        "sensor".into(),
+        Value::Table(
+            ModelSpec {
+                model: sensor_spec.model,
+                params: sensor_params,
+            }
+            .to_table(),
+        ),
+    );
+    Ok(Built {
+        value: Box::new(ModelWorld::new(Arc::new(model))),
+        params: resolved,
+    })
+}
+
+/// `kind = "puff"`: [`PuffParams`].
+pub(super) fn puff_world(table: &Table, _: &WorldContext) -> Result<Built<dyn World>, TableError> {
+    let params: PuffParams = from_table(table)?;
+    let world = params.clone().validate()?;
+    let params = Table::try_from(&params).map_err(|e| TableError::at("kind", e.to_string()))?;
+    Ok(Built {
+        value: Box::new(world),
+        params,
+    })
+}
+
+/// `kind = "replay"`'s keys.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ReplayParams {
+    /// A NumPy `.npy` file of shape `(T, H, W)`, float32 or float64, relative to the
+    /// configuration file.
+    path: String,
+    /// Seconds per frame.
+    frame_time: f64,
+    /// A frame's value at a cell above this is a hit there.
+    threshold: f64,
+    /// The frame every episode starts at (default: drawn from the episode's world stream).
+    #[serde(default)]
+    start_frame: Option<usize>,
+}
+
+/// `kind = "replay"`: a recorded movie, read once and held as one bit per frame and cell.
+pub(super) fn replay_world(
+    table: &Table,
+    ctx: &WorldContext,
+) -> Result<Built<dyn World>, TableError> {
+    let params: ReplayParams = from_table(table)?;
+    let path = ctx.base.join(&params.path);
+    let movie = read_movie(&path, params.threshold).map_err(|message| {
+        TableError::at(
+            "path",
+            format!("{} ({}): {message}", params.path, path.display()),
+        )
+    })?;
+    let (w, h) = movie.size();
+    if (w, h) != (ctx.grid.width(), ctx.grid.height()) {
+        return Err(TableError::at(
+            "path",
+            format!(
+                "{}: a movie of {w} x {h} cells (shape (T, {h}, {w})) does not match the grid, {} x {}",
+                params.path,
+                ctx.grid.width(),
+                ctx.grid.height()
+            ),
+        ));
+    }
+    let world = ReplayWorld::new(Arc::new(movie), params.frame_time, params.start_frame)?;
+    Ok(Built {
+        value: Box::new(world),
+        params: table.clone(),
+    })
+}
+
+/// Reads a `.npy` movie of shape `(T, H, W)`, float32 or float64, C order, thresholded.
+///
+/// # Errors
+/// The file missing or unreadable, not a `.npy` file, of another dtype, order or rank, or
+/// truncated, as a message.
+pub fn read_movie(path: &Path, threshold: f64) -> Result<Movie, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot be read: {e}"))?;
+    let npy =
+        npyz::NpyFile::new(&bytes[..]).map_err(|e| format!("is not a NumPy .npy file: {e}"))?;
+    let shape: Vec<u64> = npy.shape().to_vec();
+    let [t, h, w] = shape[..] else {
+        return Err(format!(
+            "has shape {shape:?}: a movie must have three axes (frames, rows = y, columns = x)"
+        ));
+    };
+    if npy.order() != npyz::Order::C {
+        return Err("is in Fortran order: save it in C order (numpy.ascontiguousarray)".into());
+    }
+    let dims = [t, h, w].map(|d| usize::try_from(d).unwrap_or(usize::MAX));
+    let npyz::DType::Plain(ts) = npy.dtype() else {
+        return Err(format!(
+            "has dtype {:?}: it must be float32 or float64",
+            npy.dtype()
+        ));
+    };
+    let truncated = |e: std::io::Error| format!("is truncated or unreadable: {e}");
+    let movie = match (ts.type_char(), ts.size_field()) {
+        (npyz::TypeChar::Float, 8) => {
+            let values = npy.into_vec::<f64>().map_err(truncated)?;
+            Movie::new(dims, values, threshold)
+        }
+        (npyz::TypeChar::Float, 4) => {
+            let values = npy.into_vec::<f32>().map_err(truncated)?;
+            Movie::new(dims, values.into_iter().map(f64::from), threshold)
+        }
+        _ => return Err(format!("has dtype {ts}: it must be float32 or float64")),
+    };
+    movie.map_err(|e| format!("{} {}", e.value, e.expected))
+}
+
+/// `frames` (each `H * W` values, row-major from `y = 0`) as the bytes of a float32 `.npy`
+/// movie of shape `(T, H, W)`.
+///
+/// # Errors
+/// Only if the encoder fails (it writes to memory).
+pub fn encode_movie(grid: Grid, frames: &[Vec<f32>]) -> std::io::Result<Vec<u8>> {
+    use npyz::WriterBuilder;
+    let shape = [
+        frames.len() as u64,
+        grid.height() as u64,
+        grid.width() as u64,
+    ];
+    let mut bytes = Vec::new();
+    let mut writer = npyz::WriteOptions::new()
+        .default_dtype()
+        .shape(&shape)
+        .writer(&mut bytes)
+        .begin_nd()?;
+    for frame in frames {
+        writer.extend(frame.iter().copied())?;
+    }
+    writer.finish()?;
+    Ok(bytes)
+}
+
+/// Registers the three worlds.
+pub(super) fn register(worlds: &mut Kinds<dyn World, WorldContext>) {
+    worlds.register_table(
+        "model",
+        "the robot's model with field or sensor keys changed (a mismatch)",
+        model_world,
+    );
+    worlds.register_table(
+        "puff",
+        "a turbulent plume of puffs in a meandering wind (SPEC section 12)",
+        puff_world,
+    );
+    worlds.register_table(
+        "replay",
+        "a recorded concentration movie (.npy, frames x rows x columns)",
+        replay_world,
+    );
+    worlds.set_default("model");
+}
