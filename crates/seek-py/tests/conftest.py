@@ -21,15 +21,19 @@ def root() -> Path:
 
 @pytest.fixture(scope="session")
 def seek_cli() -> List[str]:
-    """The `seek` binary: $SEEK_BIN, else the workspace's release build (which
-    `cargo xtask reproduce` makes), else `cargo run --release`."""
+    """The `seek` binary to compare with: $SEEK_BIN, else the workspace's release build,
+    built (or found fresh) by the command `cargo xtask reproduce` uses, so the binary is
+    always the one of the source under test."""
     given = os.environ.get("SEEK_BIN")
     if given:
         return [given]
-    built = ROOT / "target" / "release" / "seek"
-    if built.exists():
-        return [str(built)]
-    return ["cargo", "run", "--quiet", "--release", "-p", "seek-runner", "--"]
+    subprocess.run(
+        ["cargo", "build", "--release", "--quiet", "--workspace", "--bin", "seek"],
+        check=True,
+        cwd=ROOT,
+    )
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    return [str(target / "release" / "seek")]
 
 
 @pytest.fixture()

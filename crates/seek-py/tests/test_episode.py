@@ -145,7 +145,8 @@ def test_a_raising_policy_stops_the_episode_with_its_exception(root: Path) -> No
         ep.run(refuse)
     assert calls == [1, 2, 3]
     assert len(ep.trajectory) == 3
-    with pytest.raises(seek.SeekError, match="stopped at an error: no more"):
+    # A later step says why the episode stopped: the exception, its type first.
+    with pytest.raises(seek.SeekError, match="stopped at an error: Refused: no more"):
         ep.step(refuse)
 
 
