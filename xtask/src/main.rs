@@ -213,6 +213,13 @@ impl Workspace {
     }
 
     /// The release `seek` binary, built on first use.
+    ///
+    /// Built with `--workspace` so that the features of its dependencies are unified over
+    /// the whole workspace, as they are in the Python package's build (maturin, release):
+    /// that build then reuses every compiled dependency of the binary and compiles only
+    /// PyO3, rust-numpy and the bindings (a `--package seek-runner` build leaves out the
+    /// features PyO3's macros need of `syn`, so every derive macro and every crate above
+    /// it would be compiled twice).
     pub(crate) fn seek_binary(&self) -> Result<&Path> {
         if self.seek.get().is_none() {
             let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
@@ -223,8 +230,7 @@ impl Workspace {
                     "build",
                     "--release",
                     "--quiet",
-                    "--package",
-                    "seek-runner",
+                    "--workspace",
                     "--bin",
                     "seek",
                 ])
