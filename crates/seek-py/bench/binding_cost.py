@@ -1,26 +1,34 @@
 """What the Python binding costs, side by side (the figures of docs/performance.md).
 
 1. `seek.run` against the `seek` binary on 1,000 isotropic-53 episodes of space-aware
-   infotaxis (OTTO's benchmark), in alternating rounds: the wall time of each, the
-   binary's as a subprocess (start-up and its files included, as a user runs it).
-2. The overhead of a policy written in Python, per decision: the same episodes stepped by
-   the built-in `random-walk` policy and by a Python policy that picks a successor from the
-   decision's seed, the same work in the simulator; the difference over the decisions.
+   infotaxis (OTTO's benchmark), on the same number of threads, in alternating rounds:
+   the wall time of each, the binary's as a subprocess (start-up and its files included,
+   as a user runs it), its CPU time, and the time inside the episodes (the records'
+   `wall_us`); the median of the rounds' ratios of each.
+2. The overhead of a policy written in Python, per decision: episodes stepped from Python
+   by the built-in `random-walk` policy, then the same episodes by a Python policy that
+   replays their moves (the same work in the simulator, checked); the difference per
+   decision, beside the cost of a step of space-aware infotaxis stepped the same way (but
+   an episode's first, which builds the model's tables).
 
-Run from the repository's root after `cargo build --release -p seek-runner` and
-`pip install crates/seek-py`:
+Run from the repository's root after `cargo xtask reproduce` (or `cargo build --release
+--workspace --bin seek`) and `pip install crates/seek-py`:
 
-    python crates/seek-py/bench/binding_cost.py [--rounds 3] [--episodes 1000]
+    python crates/seek-py/bench/binding_cost.py [--rounds 9] [--episodes 1000] [--threads 2]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import resource
 import subprocess
 import tempfile
 import time
 import tomllib
 from pathlib import Path
+from statistics import median
+from typing import Tuple
 
 import seek
 
@@ -69,76 +77,141 @@ def to_toml(config: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_side_by_side(rounds: int, episodes: int) -> None:
+def run_side_by_side(rounds: int, episodes: int, threads: int) -> float:
+    """Rounds of the binary and `seek.run`, which goes first alternating; returns the
+    median of the rounds' ratios of wall time. Also the ratio of the time inside the
+    episodes (the sum of the records' `wall_us`), which leaves out the binary's start and
+    its files."""
     config = sai_only(episodes)
     binary = ROOT / "target" / "release" / "seek"
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "binding-cost.toml"
         path.write_text(to_toml(config))
-        cli, py = [], []
-        for r in range(rounds):
+        cli, py, cli_in, py_in, cli_cpu, py_cpu = [], [], [], [], [], []
+
+        def cpu(who: int) -> float:
+            usage = resource.getrusage(who)
+            return usage.ru_utime + usage.ru_stime
+
+        def binary_round(r: int) -> None:
             out = Path(tmp) / f"out-{r}"
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), cpu(resource.RUSAGE_CHILDREN)
             subprocess.run(
-                [str(binary), "run", str(path), "--out", str(out), "--quiet"],
+                [str(binary), "run", str(path), "--out", str(out), "--quiet"]
+                + ["--threads", str(threads)],
                 check=True,
                 stdout=subprocess.DEVNULL,
             )
             cli.append(time.perf_counter() - start)
-            start = time.perf_counter()
-            records = seek.run(path)
+            cli_cpu.append(cpu(resource.RUSAGE_CHILDREN) - start_cpu)
+            lines = (out / "binding-cost" / "episodes.jsonl").read_text().splitlines()
+            assert len(lines) == episodes
+            cli_in.append(sum(json.loads(line)["wall_us"] for line in lines) / 1e6)
+
+        def python_round() -> None:
+            start, start_cpu = time.perf_counter(), cpu(resource.RUSAGE_SELF)
+            records = seek.run(path, threads=threads)
             py.append(time.perf_counter() - start)
+            py_cpu.append(cpu(resource.RUSAGE_SELF) - start_cpu)
             assert len(records) == episodes
-            print(f"round {r + 1}: seek binary {cli[-1]:.3f} s, seek.run {py[-1]:.3f} s")
-    print(
-        f"smallest: binary {min(cli):.3f} s, seek.run {min(py):.3f} s, "
-        f"seek.run / binary = {min(py) / min(cli):.3f}"
-    )
+            py_in.append(sum(r["wall_us"] for r in records) / 1e6)
+
+        for r in range(rounds):
+            if r % 2 == 0:
+                binary_round(r)
+                python_round()
+            else:
+                python_round()
+                binary_round(r)
+            print(
+                f"round {r + 1}: seek binary {cli[-1]:.3f} s, seek.run {py[-1]:.3f} s "
+                f"(CPU {cli_cpu[-1]:.3f} s and {py_cpu[-1]:.3f} s; inside episodes "
+                f"{cli_in[-1]:.3f} s and {py_in[-1]:.3f} s)"
+            )
     ratios = [p / c for p, c in zip(py, cli)]
+    inside = [p / c for p, c in zip(py_in, cli_in)]
+    on_cpu = [p / c for p, c in zip(py_cpu, cli_cpu)]
     print("per round seek.run / binary: " + ", ".join(f"{x:.3f}" for x in ratios))
+    print(
+        f"median: binary {median(cli):.3f} s, seek.run {median(py):.3f} s; "
+        f"seek.run / binary = {median(ratios):.3f} in wall time, {median(on_cpu):.3f} in CPU "
+        f"time, {median(inside):.3f} inside the episodes (medians of the rounds' ratios)"
+    )
+    return median(ratios)
+
+
+def replay_cost(config: dict, episodes: int) -> Tuple[float, float, int]:
+    """Seconds of stepping `episodes` episodes by the configured policy, then of stepping
+    the same episodes by a Python policy that replays its moves (so the simulator does the
+    same work), and the number of decisions. Episodes' construction is not timed."""
+    rust = python = 0.0
+    decisions = 0
+    for i in range(episodes):
+        ep = seek.Episode(config, episode=i)
+        start = time.perf_counter()
+        while not ep.done:
+            ep.step()
+            decisions += 1
+        rust += time.perf_counter() - start
+        moves = iter(ep.trajectory[1:])
+
+        def replay(state: seek.State) -> list:
+            return [next(moves)]
+
+        again = seek.Episode(config, episode=i)
+        start = time.perf_counter()
+        while not again.done:
+            again.step(replay)
+        python += time.perf_counter() - start
+        assert again.trajectory == ep.trajectory and again.measured_at == ep.measured_at
+    return rust, python, decisions
 
 
 def run_policy_overhead(rounds: int, episodes: int) -> None:
-    config = sai_only(1)
-    config["policies"] = {"random-walk": {"kind": "random-walk"}}
-
-    def python_walk(state):
-        return [state.successors[state.seed % len(state.successors)]]
-
-    def timed(policy):
-        decisions, start = 0, time.perf_counter()
+    walk = sai_only(1)
+    walk["policies"] = {"random-walk": {"kind": "random-walk"}}
+    sai = sai_only(1)
+    # The first State made imports NumPy (a second or so without byte-code): not timed.
+    seek.Episode(walk).state()
+    overhead, per_walk, per_sai = [], [], []
+    for r in range(rounds):
+        rust, python, n = replay_cost(walk, episodes)
+        # A step of space-aware infotaxis but an episode's first, which builds the model's
+        # likelihood tables (each Episode builds its own; seek.run shares them).
+        sai_time, n_sai = 0.0, 0
         for i in range(episodes):
-            ep = seek.Episode(config, episode=i)
+            ep = seek.Episode(sai, episode=i)
+            ep.step()
+            start = time.perf_counter()
             while not ep.done:
-                ep.step(policy)
-                decisions += 1
-        return time.perf_counter() - start, decisions
-
-    best_rust, best_py = None, None
-    for _ in range(rounds):
-        t_rust, n_rust = timed(None)
-        t_py, n_py = timed(python_walk)
-        rust, py = t_rust / n_rust, t_py / n_py
-        best_rust = rust if best_rust is None else min(best_rust, rust)
-        best_py = py if best_py is None else min(best_py, py)
+                ep.step()
+                n_sai += 1
+            sai_time += time.perf_counter() - start
+        per_sai.append(sai_time / n_sai)
+        per_walk.append(rust / n)
+        overhead.append((python - rust) / n)
         print(
-            f"per decision: random-walk {rust * 1e6:.2f} us ({n_rust} decisions), "
-            f"Python policy {py * 1e6:.2f} us ({n_py} decisions), "
-            f"overhead {(py - rust) * 1e6:.2f} us"
+            f"round {r + 1} per decision: random-walk {per_walk[-1] * 1e6:.1f} us, "
+            f"its moves replayed by a Python policy {python / n * 1e6:.1f} us "
+            f"({n} decisions), space-aware infotaxis {per_sai[-1] * 1e6:.1f} us"
         )
+    o = median(overhead)
     print(
-        f"smallest: random-walk {best_rust * 1e6:.2f} us, Python policy "
-        f"{best_py * 1e6:.2f} us, overhead {(best_py - best_rust) * 1e6:.2f} us per decision"
+        f"median overhead of a Python policy: {o * 1e6:.1f} us per decision = "
+        f"{o / median(per_walk):.2f} x a random-walk decision ({median(per_walk) * 1e6:.1f} us) "
+        f"= {o / median(per_sai):.3f} x a space-aware infotaxis decision "
+        f"({median(per_sai) * 1e6:.0f} us)"
     )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--rounds", type=int, default=9)
     parser.add_argument("--episodes", type=int, default=1000)
+    parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--policy-episodes", type=int, default=20)
     args = parser.parse_args()
-    run_side_by_side(args.rounds, args.episodes)
+    run_side_by_side(args.rounds, args.episodes, args.threads)
     run_policy_overhead(args.rounds, args.policy_episodes)
 
 
