@@ -8,8 +8,9 @@
 2. The overhead of a policy written in Python, per decision: episodes stepped from Python
    by the built-in `random-walk` policy, then the same episodes by a Python policy that
    replays their moves (the same work in the simulator, checked); the difference per
-   decision, beside the cost of a step of space-aware infotaxis stepped the same way (but
-   an episode's first, which builds the model's tables).
+   decision, beside the cost of a step of space-aware infotaxis stepped the same way. The
+   episodes of each are made from one (`seek.Episode(base, ...)`), so they share its
+   model's tables, as the episodes of `seek.run` do.
 
 Run from the repository's root after `cargo xtask reproduce` (or `cargo build --release
 --workspace --bin seek`) and `pip install crates/seek-py`:
@@ -140,14 +141,15 @@ def run_side_by_side(rounds: int, episodes: int, threads: int) -> float:
     return median(ratios)
 
 
-def replay_cost(config: dict, episodes: int) -> Tuple[float, float, int]:
+def replay_cost(base: seek.Episode, episodes: int) -> Tuple[float, float, int]:
     """Seconds of stepping `episodes` episodes by the configured policy, then of stepping
     the same episodes by a Python policy that replays its moves (so the simulator does the
-    same work), and the number of decisions. Episodes' construction is not timed."""
+    same work), and the number of decisions. Every episode is made from `base`, so they
+    share its model's tables; making them is not timed."""
     rust = python = 0.0
     decisions = 0
     for i in range(episodes):
-        ep = seek.Episode(config, episode=i)
+        ep = seek.Episode(base, episode=i)
         start = time.perf_counter()
         while not ep.done:
             ep.step()
@@ -158,7 +160,7 @@ def replay_cost(config: dict, episodes: int) -> Tuple[float, float, int]:
         def replay(state: seek.State) -> list:
             return [next(moves)]
 
-        again = seek.Episode(config, episode=i)
+        again = seek.Episode(base, episode=i)
         start = time.perf_counter()
         while not again.done:
             again.step(replay)
@@ -167,21 +169,25 @@ def replay_cost(config: dict, episodes: int) -> Tuple[float, float, int]:
     return rust, python, decisions
 
 
+def warm(config: dict) -> seek.Episode:
+    """An episode of `config` stepped once: the model's tables filled, NumPy imported (a
+    second or so without byte-code), neither timed."""
+    base = seek.Episode(config)
+    base.state()
+    base.step()
+    return base
+
+
 def run_policy_overhead(rounds: int, episodes: int) -> None:
     walk = sai_only(1)
     walk["policies"] = {"random-walk": {"kind": "random-walk"}}
-    sai = sai_only(1)
-    # The first State made imports NumPy (a second or so without byte-code): not timed.
-    seek.Episode(walk).state()
+    walk_base, sai_base = warm(walk), warm(sai_only(1))
     overhead, per_walk, per_sai = [], [], []
     for r in range(rounds):
-        rust, python, n = replay_cost(walk, episodes)
-        # A step of space-aware infotaxis but an episode's first, which builds the model's
-        # likelihood tables (each Episode builds its own; seek.run shares them).
+        rust, python, n = replay_cost(walk_base, episodes)
         sai_time, n_sai = 0.0, 0
         for i in range(episodes):
-            ep = seek.Episode(sai, episode=i)
-            ep.step()
+            ep = seek.Episode(sai_base, episode=i)
             start = time.perf_counter()
             while not ep.done:
                 ep.step()
@@ -193,13 +199,14 @@ def run_policy_overhead(rounds: int, episodes: int) -> None:
         print(
             f"round {r + 1} per decision: random-walk {per_walk[-1] * 1e6:.1f} us, "
             f"its moves replayed by a Python policy {python / n * 1e6:.1f} us "
-            f"({n} decisions), space-aware infotaxis {per_sai[-1] * 1e6:.1f} us"
+            f"({n} decisions), space-aware infotaxis {per_sai[-1] * 1e6:.1f} us "
+            f"({n_sai} decisions)"
         )
     o = median(overhead)
     print(
         f"median overhead of a Python policy: {o * 1e6:.1f} us per decision = "
-        f"{o / median(per_walk):.2f} x a random-walk decision ({median(per_walk) * 1e6:.1f} us) "
-        f"= {o / median(per_sai):.3f} x a space-aware infotaxis decision "
+        f"{o / median(per_walk):.2f} x a random-walk step ({median(per_walk) * 1e6:.1f} us) "
+        f"= {o / median(per_sai):.3f} x a space-aware infotaxis step "
         f"({median(per_sai) * 1e6:.0f} us)"
     )
 

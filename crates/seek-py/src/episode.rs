@@ -6,7 +6,7 @@
 //! configured one, or a Python callable) plans, the plan is executed, and the robot
 //! measures where it ends. A step by the configured policy runs without the GIL.
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use numpy::PyArray2;
 use pyo3::exceptions::PyValueError;
@@ -86,9 +86,12 @@ impl Policy for PythonPolicy {
 /// or a dict; `scenario` is a label of its sweep (needed when it has several), `policy` the
 /// name of one of its `[policies.NAME]` (needed when it has several), whose random streams
 /// the episode uses and which `step()` asks by default; `seed` replaces the configuration's.
+/// `config` may also be another `Episode`, whose validated experiment the new one shares
+/// (and with it the model's likelihood tables, filled by the first steps), as the episodes
+/// of `seek.run` share theirs; its scenario and policy are then the defaults.
 #[pyclass(module = "seek")]
 pub(crate) struct Episode {
-    experiment: Experiment,
+    experiment: Arc<Experiment>,
     job: Job,
     inner: seek_sim::Episode,
     path: Path,
@@ -97,7 +100,7 @@ pub(crate) struct Episode {
 }
 
 /// The index of `wanted` among `names`, or the one name when `wanted` is None.
-fn pick(what: &str, names: &[&str], wanted: Option<&str>) -> PyResult<usize> {
+fn pick(what: &str, plural: &str, names: &[&str], wanted: Option<&str>) -> PyResult<usize> {
     let list = || {
         names
             .iter()
@@ -114,7 +117,7 @@ fn pick(what: &str, names: &[&str], wanted: Option<&str>) -> PyResult<usize> {
         }),
         None if names.len() == 1 => Ok(0),
         None => Err(PyValueError::new_err(format!(
-            "the configuration has {} {what}s: say which with {what}= ({})",
+            "the configuration has {} {plural}: say which with {what}= ({})",
             names.len(),
             list()
         ))),
@@ -182,25 +185,46 @@ impl Episode {
         episode: u64,
         seed: Option<u64>,
     ) -> PyResult<Self> {
-        let experiment = experiment(
-            config,
-            Overrides {
-                episodes: None,
-                seed,
-            },
-        )?;
+        // Another episode's experiment, and its scenario and policy as the defaults.
+        let (experiment, scenario, policy) = match config.cast::<Self>() {
+            Ok(_) if seed.is_some() => {
+                return Err(PyValueError::new_err(
+                    "seed cannot be given with an Episode as config: it shares that \
+                     episode's experiment, seed included",
+                ));
+            }
+            Ok(other) => {
+                let other = other.try_borrow()?;
+                (
+                    Arc::clone(&other.experiment),
+                    Some(scenario.map_or_else(|| other.scenario().to_owned(), str::to_owned)),
+                    Some(policy.map_or_else(|| other.policy().to_owned(), str::to_owned)),
+                )
+            }
+            Err(_) => (
+                Arc::new(experiment(
+                    config,
+                    Overrides {
+                        episodes: None,
+                        seed,
+                    },
+                )?),
+                scenario.map(str::to_owned),
+                policy.map(str::to_owned),
+            ),
+        };
         let labels: Vec<&str> = experiment
             .variants
             .iter()
             .map(|v| v.label.as_str())
             .collect();
-        let variant = pick("scenario", &labels, scenario)?;
+        let variant = pick("scenario", "scenarios", &labels, scenario.as_deref())?;
         let names: Vec<&str> = experiment.variants[variant]
             .policies
             .iter()
             .map(|p| p.name.as_str())
             .collect();
-        let policy = pick("policy", &names, policy)?;
+        let policy = pick("policy", "policies", &names, policy.as_deref())?;
         let job = Job {
             variant,
             policy,

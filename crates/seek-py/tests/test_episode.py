@@ -157,10 +157,31 @@ def test_a_python_policy_returning_a_bad_plan_raises(root: Path) -> None:
         iso_episode(root).step(lambda state: [(0, 0)])
 
 
+def test_an_episode_made_from_another_shares_its_experiment(root: Path) -> None:
+    first = iso_episode(root)
+    first.run()
+    for episode in [0, 5]:
+        shared = seek.Episode(first, policy="infotaxis", episode=episode)
+        fresh = seek.Episode(
+            root / "configs" / "otto-isotropic-19.toml", policy="infotaxis", episode=episode
+        )
+        assert without_wall(shared.run()) == without_wall(fresh.run())
+        assert shared.trajectory == fresh.trajectory and shared.policy == "infotaxis"
+    # A different episode differs (the comparison above could fail).
+    other = seek.Episode(first, episode=1)
+    assert (other.scenario, other.policy) == ("default", "space-aware-infotaxis")
+    other.run()
+    assert other.trajectory != first.trajectory
+    with pytest.raises(ValueError, match="seed cannot be given with an Episode"):
+        seek.Episode(first, seed=3)
+
+
 def test_choosing_the_episode(root: Path) -> None:
     tiny = root / "configs" / "tiny.toml"
     with pytest.raises(ValueError, match="2 scenarios: say which with scenario="):
         seek.Episode(tiny, policy="blmpc")
+    with pytest.raises(ValueError, match="2 policies: say which with policy="):
+        seek.Episode(tiny, scenario="wind")
     with pytest.raises(ValueError, match='policy = "nope": no such policy'):
         seek.Episode(tiny, scenario="wind", policy="nope")
     ep = seek.Episode(tiny, scenario="wind", policy="blmpc", episode=2)

@@ -126,11 +126,17 @@ class Episode:
     episode draws the random streams the command line gives that (scenario, policy,
     episode), and ``step()`` asks that policy by default, so stepping to the end gives the
     record ``seek.run`` gives. ``seed`` replaces the configuration's.
+
+    ``config`` may be another ``Episode``: the new one shares its validated experiment and
+    the model's likelihood tables, which an episode's first steps fill (about 10 ms on a
+    53 x 53 grid), instead of validating and filling them again; its scenario and policy are
+    the defaults, and ``seed`` cannot be given. Stepping many episodes one by one, make each
+    from the first.
     """
 
     def __init__(
         self,
-        config: Config,
+        config: Union[Config, Episode],
         scenario: Optional[str] = None,
         policy: Optional[str] = None,
         episode: int = 0,
