@@ -145,10 +145,16 @@ def test_the_gil_is_released_while_episodes_run(root: Path) -> None:
     start = time.perf_counter()
     seek.run(config, episodes=150, threads=1)
     elapsed = time.perf_counter() - start
+    # The same time with the GIL free (this thread asleep): the ticker's rate on this
+    # machine at its present load.
+    time.sleep(elapsed)
     done.set()
     ticker.join()
     during = [t for t in ticks if start < t < start + elapsed]
+    idle = [t for t in ticks if start + elapsed < t < start + 2 * elapsed]
     # A thread that held the GIL for the whole run would leave the ticker a few ticks
-    # at most (Python's switch interval is 5 ms); a released GIL leaves it most of them.
+    # at most (the run has no Python code to switch out of); a released GIL leaves it
+    # about as many as when idle.
     assert elapsed > 0.05, elapsed
-    assert len(during) > 0.25 * elapsed / 0.001, (len(during), elapsed)
+    assert len(idle) > 10, (len(idle), elapsed)
+    assert len(during) > 0.25 * len(idle), (len(during), len(idle), elapsed)
