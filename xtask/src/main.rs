@@ -8,6 +8,7 @@
 //! cargo xtask figure1 [--check]               docs/results/figure1-*.{svg,png}, search-with-wind.gif
 //! cargo xtask isotropic [--check]             docs/results/isotropic-steps.{md,csv}
 //! cargo xtask reproduce [--check]             all three but the extended table
+//! cargo xtask robustness [--quick] [--check]  docs/results/robustness{,-quick}.{md,csv}
 //! cargo xtask slurm-check                     docs/running-at-scale.md on a one-node Slurm
 //! cargo xtask fuzz [--time S] [--target T]... the libFuzzer targets of fuzz/, S seconds each
 //! cargo xtask portable [--cpu NAME] [--seek PATH]
@@ -30,6 +31,7 @@ mod fuzz;
 mod isotropic;
 mod package;
 mod portable;
+mod robustness;
 #[cfg(unix)]
 mod slurm;
 mod soak;
@@ -42,7 +44,7 @@ fn main() {
     }
 }
 
-const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce | package> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]\n       cargo xtask soak [--cases N] [--seeds S,S,...] [--random K] [--debug]";
+const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce | robustness [--quick] | package> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]\n       cargo xtask soak [--cases N] [--seeds S,S,...] [--random K] [--debug]";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -65,9 +67,14 @@ fn run() -> Result<()> {
     }
     let check = flags.iter().any(|f| f == "--check");
     let extended = flags.iter().any(|f| f == "--extended");
+    let quick = flags.iter().any(|f| f == "--quick");
+    ensure!(
+        !quick || task == "robustness",
+        "--quick is for robustness; {USAGE}"
+    );
     if let Some(bad) = flags
         .iter()
-        .find(|f| !matches!(f.as_str(), "--check" | "--extended"))
+        .find(|f| !matches!(f.as_str(), "--check" | "--extended" | "--quick"))
     {
         bail!("unknown flag {bad:?}; {USAGE}");
     }
@@ -81,6 +88,7 @@ fn run() -> Result<()> {
         "table1" => table1::table(&ws, extended)?,
         "figure1" => table1::figure(&ws)?,
         "isotropic" => isotropic::isotropic(&ws)?,
+        "robustness" => robustness::robustness(&ws, quick)?,
         "reproduce" => {
             ensure!(
                 !extended,

@@ -69,6 +69,30 @@ enum Command {
     /// Record a world's concentration movie (.npy, and optionally an animated GIF): what a
     /// replay world reads back.
     World(WorldArgs),
+    /// Fit the robot's plume model (release rate, diffusivity, lifetime) to a world's mean
+    /// hits per measurement, from a long recording; print the keys and draw the fit.
+    Fit(FitArgs),
+}
+
+#[derive(Debug, Args)]
+struct FitArgs {
+    /// The configuration (TOML) whose [scenario.world] to fit the [scenario.field] plume to.
+    config: PathBuf,
+    /// The scenario's label (needed when the configuration has a sweep).
+    #[arg(long, value_name = "LABEL")]
+    scenario: Option<String>,
+    /// The episode whose world stream to record.
+    #[arg(long, value_name = "I", default_value_t = 0)]
+    episode: u64,
+    /// Measurement windows to average (frames of the sensor's dt).
+    #[arg(long, value_name = "N", default_value_t = 2000)]
+    frames: usize,
+    /// Write PREFIX.json (the fit) and PREFIX.svg, PREFIX.png (the figure).
+    #[arg(long, value_name = "PREFIX")]
+    out: Option<PathBuf>,
+    /// Master seed, instead of the configuration's.
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
 }
 
 #[derive(Debug, Args)]
@@ -172,6 +196,10 @@ struct TraceArgs {
     /// results/NAME/traces/SCENARIO.POLICY.EPISODE.json.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
+    /// The world (its puffs, or its movie's frame) at time T, kept in the trace for
+    /// `seek plot --world-at T`; repeatable.
+    #[arg(long = "world-at", value_name = "T")]
+    world_at: Vec<f64>,
 }
 
 #[derive(Debug, Args)]
@@ -198,6 +226,10 @@ struct PlotArgs {
     /// Colour the field by R instead of log10 R.
     #[arg(long)]
     linear: bool,
+    /// Draw the world at time T under the trajectories (puffs as discs, a movie's frame as
+    /// cells), from the first trace's snapshots (`seek trace --world-at T`).
+    #[arg(long = "world-at", value_name = "T")]
+    world_at: Option<f64>,
 }
 
 #[derive(Debug, Args)]
@@ -380,7 +412,11 @@ fn trace(args: TraceArgs, registry: &Registry) -> Result<()> {
         &args.policy,
         args.episode,
     )?;
-    let trace = trace_episode_with_frames(&experiment, job, args.snapshots, args.frames)?;
+    let mut trace = trace_episode_with_frames(&experiment, job, args.snapshots, args.frames)?;
+    if !args.world_at.is_empty() {
+        trace.world =
+            crate::trace::world_snapshots(&experiment, job, trace.source, &args.world_at)?;
+    }
     let mut json = serde_json::to_string(&trace)?;
     json.push('\n');
     let path = args.out.unwrap_or_else(|| {
@@ -451,6 +487,53 @@ fn world(args: WorldArgs, registry: &Registry) -> Result<()> {
     Ok(())
 }
 
+fn fit(args: FitArgs, registry: &Registry) -> Result<()> {
+    let experiment = load_experiment(&args.config, overrides(None, args.seed), registry)?;
+    let variant = crate::movie::variant(&experiment, args.scenario.as_deref())?;
+    if variant.params.field.model != "plume" {
+        bail!(
+            "scenario {}: [scenario.field] model = \"{}\": only the plume is fitted",
+            variant.label,
+            variant.params.field.model
+        );
+    }
+    let model: seek_field::PlumeParams = crate::registry::from_table(&variant.params.field.params)
+        .map_err(|e| anyhow::anyhow!("scenario.field: {e}"))?;
+    let dt = variant.scenario.costs().measurement_time;
+    let recording = crate::movie::record(
+        &experiment,
+        Some(&variant.label),
+        args.episode,
+        args.frames,
+        dt,
+    )?;
+    let source = crate::movie::source_of(&experiment, variant, args.episode)?;
+    let fit = crate::fit::fit_plume(&recording, source, &model)?;
+    println!(
+        "# fitted to {} windows of {dt} s of scenario {}: deviance {:.1} (as configured: {:.1})",
+        fit.frames, variant.label, fit.deviance, fit.deviance_as_configured
+    );
+    println!(
+        "release_rate = {}\ndiffusivity = {}\nlifetime = {}",
+        fit.release_rate, fit.diffusivity, fit.lifetime
+    );
+    if let Some(prefix) = &args.out {
+        let (svg, png) = crate::fit::plot_fit(&fit, prefix)?;
+        let mut json = serde_json::to_string_pretty(&fit)?;
+        json.push('\n');
+        let mut path = prefix.as_os_str().to_owned();
+        path.push(".json");
+        crate::files::write_atomic(Path::new(&path), json.as_bytes())?;
+        println!(
+            "# fit: {}\n# figure: {}, {}",
+            Path::new(&path).display(),
+            svg.display(),
+            png.display()
+        );
+    }
+    Ok(())
+}
+
 /// At most one `--label` and one `--color` per trace (`seek plot`, `seek animate`).
 fn check_labels_and_colours(traces: usize, labels: &[String], colours: &[String]) -> Result<()> {
     if labels.len() > traces || colours.len() > traces {
@@ -496,10 +579,30 @@ fn plot(args: PlotArgs, registry: &Registry) -> Result<()> {
     let prefix = args
         .out
         .unwrap_or_else(|| args.traces[0].with_extension(""));
+    let world = match args.world_at {
+        Some(t) => {
+            let first = &series[0].trace;
+            let Some(snapshot) = first.world.iter().find(|w| w.time == t) else {
+                let times: Vec<String> = first.world.iter().map(|w| w.time.to_string()).collect();
+                bail!(
+                    "--world-at {t}: {} holds the world at {}; trace it with seek trace --world-at {t}",
+                    args.traces[0].display(),
+                    if times.is_empty() {
+                        "no time".to_owned()
+                    } else {
+                        times.join(", ")
+                    }
+                );
+            };
+            Some(snapshot.clone())
+        }
+        None => None,
+    };
     let options = PlotOptions {
         title: args.title,
         height: args.height,
         log_scale: !args.linear,
+        world,
     };
     let (svg, png) = plot_traces(&series, &options, &prefix, registry)?;
     println!("figure: {}", svg.display());
@@ -632,6 +735,7 @@ pub fn main(registry: Registry) -> ExitCode {
         Command::Animate(a) => animate(a),
         Command::View(a) => view(a),
         Command::World(a) => world(a, &registry),
+        Command::Fit(a) => fit(a, &registry),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -62,6 +62,7 @@ pub mod config;
 mod error;
 mod experiment;
 pub mod files;
+pub mod fit;
 pub mod lock;
 pub mod merge;
 pub mod movie;

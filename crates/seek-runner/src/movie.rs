@@ -3,11 +3,11 @@
 
 use std::path::Path;
 
-use seek_core::Grid;
+use seek_core::{Cell, Grid};
 use seek_sim::{Episode, EpisodeSeeds};
 
 use crate::animate::encode::{GifWriter, Palette};
-use crate::experiment::Experiment;
+use crate::experiment::{Experiment, Variant};
 use crate::plot::blues;
 use crate::{Error, Result};
 
@@ -37,34 +37,7 @@ pub fn record(
     frames: usize,
     frame_time: f64,
 ) -> Result<Recording> {
-    let labels = || {
-        experiment
-            .variants
-            .iter()
-            .map(|v| v.label.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let variant = match label {
-        Some(l) => experiment
-            .variants
-            .iter()
-            .find(|v| v.label == l)
-            .ok_or_else(|| {
-                Error::Usage(format!(
-                    "--scenario {l}: no such scenario; known: {}",
-                    labels()
-                ))
-            })?,
-        None if experiment.variants.len() == 1 => &experiment.variants[0],
-        None => {
-            return Err(Error::Usage(format!(
-                "the configuration has {} scenarios: say which with --scenario ({})",
-                experiment.variants.len(),
-                labels()
-            )));
-        }
-    };
+    let variant = variant(experiment, label)?;
     if frames == 0 {
         return Err(Error::Usage(
             "--frames 0: a movie needs at least one frame".into(),
@@ -76,16 +49,8 @@ pub fn record(
         )));
     }
     let scenario = &variant.scenario;
-    // Placement is of the world stream only: any policy name gives the same source.
     let seeds = EpisodeSeeds::derive(experiment.seed, &variant.label, "world", episode);
-    let source = Episode::start(scenario, seeds)
-        .map_err(|e| Error::Episode {
-            scenario: variant.label.clone(),
-            policy: "world".into(),
-            episode,
-            cause: Box::new(e),
-        })?
-        .source();
+    let source = source_of(experiment, variant, episode)?;
     let mut run = scenario.world().begin(source, seeds.world_run_rng());
     let grid = scenario.model().grid();
     let mut out = Vec::with_capacity(frames);
@@ -103,6 +68,56 @@ pub fn record(
         frames: out,
         frame_time,
     })
+}
+
+/// The variant labelled `label`, or the only one.
+///
+/// # Errors
+/// An unknown label, or none given for a sweep.
+pub fn variant<'a>(experiment: &'a Experiment, label: Option<&str>) -> Result<&'a Variant> {
+    let labels = || {
+        experiment
+            .variants
+            .iter()
+            .map(|v| v.label.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match label {
+        Some(l) => experiment
+            .variants
+            .iter()
+            .find(|v| v.label == l)
+            .ok_or_else(|| {
+                Error::Usage(format!(
+                    "--scenario {l}: no such scenario; known: {}",
+                    labels()
+                ))
+            }),
+        None if experiment.variants.len() == 1 => Ok(&experiment.variants[0]),
+        None => Err(Error::Usage(format!(
+            "the configuration has {} scenarios: say which with --scenario ({})",
+            experiment.variants.len(),
+            labels()
+        ))),
+    }
+}
+
+/// Where the scenario places the source in episode `episode` (placement draws from the
+/// world stream only, so every policy's episode has this source).
+///
+/// # Errors
+/// A scenario whose first measurement cannot be drawn.
+pub fn source_of(experiment: &Experiment, variant: &Variant, episode: u64) -> Result<Cell> {
+    let seeds = EpisodeSeeds::derive(experiment.seed, &variant.label, "world", episode);
+    Episode::start(&variant.scenario, seeds)
+        .map(|e| e.source())
+        .map_err(|e| Error::Episode {
+            scenario: variant.label.clone(),
+            policy: "world".into(),
+            episode,
+            cause: Box::new(e),
+        })
 }
 
 /// The recording as a float32 `.npy` file of shape `(T, H, W)`, written atomically.

@@ -82,6 +82,56 @@ pub struct TraceFile {
     pub measurements: Vec<TraceMeasurement>,
     /// Every event (measurements, plans with their horizons, steps, posterior snapshots).
     pub events: Vec<TraceEvent>,
+    /// The world at chosen times (`seek trace --world-at`), for `seek plot --world-at`;
+    /// absent when none was asked for.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub world: Vec<WorldSnapshot>,
+}
+
+/// The world of an episode at one moment: its puffs, or its movie's frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WorldSnapshot {
+    /// Simulated seconds since the episode started.
+    pub time: f64,
+    /// What the world looks like then.
+    pub picture: seek_sim::Picture,
+}
+
+/// The world of `job`'s episode at each of `times`: the world's run made again from the
+/// episode's world stream (it depends on time only, not on the robot), advanced to each.
+///
+/// # Errors
+/// A time that is negative or not a number, or a world with nothing to draw (the model's).
+pub fn world_snapshots(
+    experiment: &Experiment,
+    job: Job,
+    source: Cell,
+    times: &[f64],
+) -> Result<Vec<WorldSnapshot>> {
+    let variant = &experiment.variants[job.variant];
+    let seeds = experiment.seeds(job);
+    let mut sorted = times.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let mut run = variant
+        .scenario
+        .world()
+        .begin(source, seeds.world_run_rng());
+    let mut out = Vec::with_capacity(times.len());
+    for time in sorted {
+        if !(time >= 0.0 && time.is_finite()) {
+            return Err(Error::Usage(format!(
+                "--world-at {time}: must be a time in seconds >= 0"
+            )));
+        }
+        let picture = run.picture(time).ok_or_else(|| {
+            Error::Usage(format!(
+                "scenario {}: its world draws from the model and has no puffs or frames to show (--world-at needs [scenario.world] kind = \"puff\" or \"replay\")",
+                variant.label
+            ))
+        })?;
+        out.push(WorldSnapshot { time, picture });
+    }
+    Ok(out)
 }
 
 impl TraceFile {
@@ -244,6 +294,7 @@ pub fn trace_episode_with_frames(
             &result,
         ),
         events: trace.events,
+        world: Vec::new(),
     })
 }
 

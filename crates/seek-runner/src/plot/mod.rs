@@ -43,11 +43,14 @@ pub struct PlotOptions {
     pub height: u32,
     /// Colour the field by `log10 R` (default) or by `R`.
     pub log_scale: bool,
+    /// The world to draw under the trajectories (puffs, or a movie's frame), if any.
+    pub world: Option<crate::trace::WorldSnapshot>,
 }
 
 impl Default for PlotOptions {
     fn default() -> Self {
         Self {
+            world: None,
             title: None,
             height: 800,
             log_scale: true,
@@ -187,6 +190,59 @@ impl FieldMap {
     }
 }
 
+/// The world's puffs (translucent orange discs of their radius) or its movie's frame (the
+/// cells above the threshold), over the field and under the trajectories.
+fn draw_world<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    world: &crate::trace::WorldSnapshot,
+    plot_width_px: u32,
+    width_cells: usize,
+) -> Result<()> {
+    let puff = RGBColor(230, 120, 20);
+    let px_per_cell = f64::from(plot_width_px) / width_cells as f64;
+    let (x_range, y_range) = (chart.x_range(), chart.y_range());
+    match &world.picture {
+        seek_sim::Picture::Discs(discs) => {
+            // Puffs whose centre has left the grid are not drawn (they would spill over the
+            // axes and the title).
+            let inside = move |&&[x, y, _]: &&[f64; 3]| {
+                x_range.contains(&(x + 0.5)) && y_range.contains(&(y + 0.5))
+            };
+            chart
+                .draw_series(discs.iter().filter(inside).map(|&[x, y, r]| {
+                    let radius = (r * px_per_cell).round().max(1.0) as i32;
+                    Circle::new((x + 0.5, y + 0.5), radius, puff.mix(0.35).filled())
+                }))
+                .map_err(plot_error)?
+                .label(format!("puffs at t = {} s", world.time))
+                .legend(move |(x, y)| Circle::new((x, y), 5, puff.mix(0.6).filled()));
+        }
+        seek_sim::Picture::Cells(cells) => {
+            chart
+                .draw_series(
+                    cells
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, v)| **v > 0.0)
+                        .map(|(i, _)| {
+                            let (x, y) = ((i % width_cells) as f64, (i / width_cells) as f64);
+                            Rectangle::new([(x, y), (x + 1.0, y + 1.0)], puff.mix(0.5).filled())
+                        }),
+                )
+                .map_err(plot_error)?
+                .label(format!("movie frame at t = {} s", world.time))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x - 5, y - 5), (x + 5, y + 5)], puff.mix(0.6).filled())
+                });
+        }
+    }
+    Ok(())
+}
+
 pub(crate) fn plot_error<E: std::fmt::Display>(e: E) -> Error {
     Error::Plot(e.to_string())
 }
@@ -242,6 +298,7 @@ fn draw<DB: DrawingBackend>(
     map: &FieldMap,
     title: &str,
     log_scale: bool,
+    world: Option<&crate::trace::WorldSnapshot>,
 ) -> Result<()> {
     root.fill(&WHITE).map_err(plot_error)?;
     let root = root.titled(title, ("sans-serif", 26)).map_err(plot_error)?;
@@ -275,6 +332,9 @@ fn draw<DB: DrawingBackend>(
     chart
         .draw_series(std::iter::once(image))
         .map_err(plot_error)?;
+    if let Some(world) = world {
+        draw_world(&mut chart, world, pw, map.width)?;
+    }
     chart
         .configure_mesh()
         .disable_mesh()
@@ -468,13 +528,27 @@ pub fn plot_traces(
     let (svg, png) = (with(".svg"), with(".png"));
     {
         let root = SVGBackend::new(&svg, (width, height)).into_drawing_area();
-        draw(&root, series, &map, &title, options.log_scale)?;
+        draw(
+            &root,
+            series,
+            &map,
+            &title,
+            options.log_scale,
+            options.world.as_ref(),
+        )?;
     }
     {
         let backend = png::PngBackend::new(BitMapBackend::new(&png, (width, height)))
             .ok_or_else(|| Error::Plot("the embedded font does not parse".into()))?;
         let root = backend.into_drawing_area();
-        draw(&root, series, &map, &title, options.log_scale)?;
+        draw(
+            &root,
+            series,
+            &map,
+            &title,
+            options.log_scale,
+            options.world.as_ref(),
+        )?;
     }
     Ok((svg, png))
 }

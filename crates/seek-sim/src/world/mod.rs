@@ -92,7 +92,8 @@ impl Clone for Box<dyn WorldRun> {
 }
 
 /// What a world looks like at one moment, for plots.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Picture {
     /// Discs `[x, y, radius]` in cell units (a cell's centre at its integer coordinates).
     Discs(Vec<[f64; 3]>),

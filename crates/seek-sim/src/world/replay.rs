@@ -10,7 +10,7 @@
 
 use std::sync::Arc;
 
-use rand::{Rng, RngExt};
+use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use seek_core::{Cell, Grid, ParamError};
@@ -204,6 +204,16 @@ impl WorldRun for ReplayRun {
 
     fn clone_run(&self) -> Box<dyn WorldRun> {
         Box::new(self.clone())
+    }
+
+    fn frame(&mut self, grid: Grid, from: f64, span: f64) -> Option<Vec<f32>> {
+        // A replay draws no noise; the stream is only what `measure` takes.
+        let mut noise = ChaCha8Rng::seed_from_u64(0);
+        Some(
+            grid.cells()
+                .map(|c| self.measure(c, from, span, &mut noise) as f32)
+                .collect(),
+        )
     }
 
     fn picture(&mut self, time: f64) -> Option<Picture> {
