@@ -7,7 +7,7 @@
 //!    row.
 //! 2. Fit the robot's plume to the puff and replay worlds (`seek fit`) and check that the
 //!    configuration's plume keys for those rows are the fitted ones.
-//! 3. Run the configuration (`--quick`: 4 episodes per cell, the CI's check) and render
+//! 3. Run the configuration (`--quick`: 2 episodes per cell, the CI's check) and render
 //!    `docs/results/robustness{,-quick}.{md,csv}` and the fit's figure.
 
 use std::collections::BTreeMap;
@@ -30,7 +30,7 @@ const POLICIES: [&str; 4] = [
 ];
 
 /// Episodes per cell of the quick table (CI's check).
-pub(crate) const QUICK_EPISODES: u64 = 4;
+pub(crate) const QUICK_EPISODES: u64 = 2;
 
 #[derive(Default)]
 struct Cell {

@@ -182,5 +182,6 @@ pub(crate) fn kinds(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     out.set_item("sensor", r.sensors.names().collect::<Vec<_>>())?;
     out.set_item("term", r.terms.names().collect::<Vec<_>>())?;
     out.set_item("policy", r.policies.names().collect::<Vec<_>>())?;
+    out.set_item("world", r.worlds.names().collect::<Vec<_>>())?;
     Ok(out)
 }

@@ -68,6 +68,7 @@ def test_kinds_lists_the_policy_registry() -> None:
     policies = seek.kinds()["policy"]
     for kind in ["blmpc", "expected-rate", "infotaxis", "space-aware-infotaxis"]:
         assert kind in policies
+    assert seek.kinds()["world"] == ["model", "puff", "replay"]
 
 
 BAD = """\

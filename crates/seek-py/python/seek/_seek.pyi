@@ -71,7 +71,8 @@ def check(config: Config) -> Dict[str, Any]:
 def kinds() -> Dict[str, List[str]]:
     """The names a configuration may use, by registry, in registration order: ``"field"``
     (``[scenario.field] model = ...``), ``"sensor"``, ``"term"`` (BLMPC's ``terms``) and
-    ``"policy"`` (``[policies.NAME] kind = ...``)."""
+    ``"policy"`` (``[policies.NAME] kind = ...``), ``"world"``
+    (``[scenario.world] kind = ...``)."""
 
 class State:
     """What the robot knows when it decides: the argument of a policy written in Python.
