@@ -132,6 +132,34 @@ pub(crate) fn robustness(ws: &Workspace, quick: bool) -> Result<Vec<Output>> {
         }
     }
 
+    // A search over the puffs: BLMPC's first episode in the puff world, the puffs at 400 s.
+    let trace = scratch.join("puff-blmpc-0.json");
+    let trace_str = trace.to_str().context("non-UTF-8 path")?;
+    ws.seek(&[
+        "trace", CONFIG, "--scenario", "puff", "--policy", "blmpc", "--episode", "0",
+        "--world-at", "400", "--out", trace_str,
+    ])?;
+    let figure = scratch.join("robustness-puff-search");
+    let figure_str = figure.to_str().context("non-UTF-8 path")?;
+    ws.seek(&[
+        "plot",
+        trace_str,
+        "--world-at",
+        "400",
+        "--label",
+        "BLMPC, episode 0",
+        "--title",
+        "BLMPC in the puff world, the puffs at t = 400 s",
+        "--out",
+        figure_str,
+    ])?;
+    for ext in ["svg", "png"] {
+        outputs.push(Output {
+            path: PathBuf::from(format!("docs/results/robustness-puff-search.{ext}")),
+            bytes: fs::read(format!("{figure_str}.{ext}"))?,
+        });
+    }
+
     // 3. The table.
     let out = scratch.to_str().context("non-UTF-8 path")?;
     let episodes = QUICK_EPISODES.to_string();
