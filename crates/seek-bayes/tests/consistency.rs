@@ -129,9 +129,9 @@ proptest! {
 
     /// Theorem 1: with measurement locations chosen adaptively and `z_k` drawn from the true
     /// source, `pi_k(theta*)` exceeds 0.99 within `MAX_MEASUREMENTS` measurements, in every
-    /// one of 200 seeded replicates over random grids, sources, fields and sensors; and
-    /// Lemma 1 along the way: the total-variation distance between `p_hat_k(. | x)` and
-    /// `p_theta*(. | x)` at the next location falls below 0.01.
+    /// one of 200 seeded replicates over random grids, sources, fields and sensors. (Lemma 1
+    /// is checked apart, below: here it would follow from `pi_k(theta*) > 0.99`, since the
+    /// total variation of `p_hat_k` from `p_theta*` is at most `1 - pi_k(theta*)`.)
     #[test]
     fn theorem_1_consistency_under_adaptive_measurements((model, source, rule, seed) in replicate()) {
         let grid = model.grid();
@@ -147,7 +147,6 @@ proptest! {
         }
         prop_assert!(pi.prob(source) > THRESHOLD,
             "pi(theta*) = {} after {k} measurements ({rule:?})", pi.prob(source));
-        prop_assert!(total_variation(&model, &pi, source, at) < 0.01);
     }
 }
 
@@ -213,24 +212,215 @@ fn theorem_1_fails_without_assumption_4() {
     }
 }
 
-/// Lemma 1 needs no identifiability: at the location measured, `p_hat_k(. | x)` still
-/// converges to `p_theta*(. | x)` in the symmetric case; at a location never measured it
-/// does not (the companion that must fail).
+/// Replicates of Lemma 1's check and of its companion (the same replicates).
+const LEMMA_1_REPLICATES: u64 = 200;
+/// Measurements per replicate before Lemma 1 is judged: a fixed count, not a stopping rule
+/// on the posterior, so the check does not hold by construction.
+const LEMMA_1_MEASUREMENTS: usize = 5000;
+/// Lemma 1's tolerance on the total variation `0.5 sum_z |p_hat_k(z | x) - p_theta*(z | x)|`.
+const LEMMA_1_TOLERANCE: f64 = 0.01;
+
+/// One replicate of Lemma 1's check: a world in which the measurements cannot identify
+/// theta*, so Theorem 1 does not apply and Lemma 1 is not a consequence of it.
+#[derive(Debug)]
+struct MirrorCase {
+    model: ObservationModel,
+    /// theta*, off the axis.
+    source: Cell,
+    /// theta*'s mirror image across the axis: the same rate as theta* at every axis cell.
+    mirror: Cell,
+    /// The axis column `x = (w - 1) / 2`: every measurement is on it but at row 0.
+    axis: usize,
+}
+
+impl MirrorCase {
+    /// The axis cell at row 0: on the axis, so `p_theta*` and `p_mirror` agree there, and
+    /// never measured.
+    fn probe(&self) -> Cell {
+        Cell::new(self.axis, 0)
+    }
+
+    /// The case in a line (the model's own `Debug` holds its tables).
+    fn describe(&self) -> String {
+        let grid = self.model.grid();
+        format!(
+            "{}x{} grid, {:?}, {:?}, theta* {}",
+            grid.width(),
+            grid.height(),
+            self.model.field(),
+            self.model.sensor(),
+            self.source
+        )
+    }
+}
+
+/// Replicate `i`: a grid of odd width 3 to 7 and height 3 to 7; a field symmetric under the
+/// mirror `x -> w - 1 - x` (a plume without wind or with wind along the axis, travel distance
+/// 1 to 6 cells, or an exponential decay of length 1 to 3) scaled, like
+/// [`informative_model`], to a largest mean count of 1 to 5 per measurement (1.5 for the
+/// binary sensor); a random sensor; theta* off the axis. Flatter fields are as valid but
+/// slow: one of 200 replicates with lengths up to 8 was still at 0.03 after 3000
+/// measurements.
+fn mirror_case(i: u64) -> MirrorCase {
+    let mut rng = ChaCha8Rng::seed_from_u64(0x1e_0001 ^ i);
+    let w = [3, 5, 7][rng.random_range(0..3)];
+    let h = rng.random_range(3..=7usize);
+    let grid = Grid::new(w, h).unwrap();
+    let spec = if rng.random::<bool>() {
+        loop {
+            let diffusivity: f64 = rng.random_range(0.5..4.0);
+            let lifetime: f64 = rng.random_range(20.0..3000.0);
+            let vy: f64 = if rng.random::<bool>() {
+                0.0
+            } else {
+                rng.random_range(-0.5..0.5)
+            };
+            let gamma =
+                (diffusivity * lifetime / (1.0 + vy * vy * lifetime / (4.0 * diffusivity))).sqrt();
+            if (1.0..=6.0).contains(&gamma) {
+                break FieldSpec::Plume(PlumeParams {
+                    release_rate: 1.0,
+                    lifetime,
+                    diffusivity,
+                    wind: [0.0, vy],
+                    sensor_size: rng.random_range(0.2..0.5),
+                });
+            }
+        }
+    } else {
+        FieldSpec::Exponential(ExponentialParams {
+            release_rate: 1.0,
+            length: rng.random_range(1.0..3.0),
+        })
+    };
+    let dt = rng.random_range(0.5..10.0);
+    let sensor: Arc<dyn seek_field::Sensor> = match rng.random_range(0..3) {
+        0 => Arc::new(seek_field::PoissonSensor::new(dt).unwrap()),
+        1 => Arc::new(seek_field::BinarySensor::new(dt).unwrap()),
+        _ => Arc::new(seek_field::TruncatedSensor::new(dt, rng.random_range(2..6)).unwrap()),
+    };
+    let unit = ObservationModel::new(grid, spec.build().unwrap(), sensor.clone()).unwrap();
+    let m: f64 = rng.random_range(1.0..5.0);
+    let m = if sensor.categories() == Some(2) {
+        m.min(1.5)
+    } else {
+        m
+    };
+    let scale = m / (unit.max_rate() * sensor.dt());
+    let spec = match spec {
+        FieldSpec::Plume(p) => FieldSpec::Plume(PlumeParams {
+            release_rate: scale,
+            ..p
+        }),
+        FieldSpec::Exponential(p) => FieldSpec::Exponential(ExponentialParams {
+            release_rate: scale,
+            ..p
+        }),
+    };
+    let model = ObservationModel::new(grid, spec.build().unwrap(), sensor).unwrap();
+    let axis = (w - 1) / 2;
+    let x = loop {
+        let x = rng.random_range(0..w);
+        if x != axis {
+            break x;
+        }
+    };
+    let source = Cell::new(x, rng.random_range(0..h));
+    MirrorCase {
+        model,
+        source,
+        mirror: Cell::new(w - 1 - x, source.y),
+        axis,
+    }
+}
+
+/// Runs replicate `i` of [`mirror_case`]: `LEMMA_1_MEASUREMENTS` measurements drawn from
+/// theta*, at locations on the axis (rows 1 and up) chosen adaptively: a step toward the row
+/// of the current MAP cell with probability 0.3, else a random step along the axis or a
+/// stay (a walk that mostly chases the MAP cell measures mostly at one row, from which the
+/// cells on one circle around it cannot be told apart, and converges slowly). Returns the case, the posterior, and the next location.
+fn lemma_1_replicate(i: u64) -> (MirrorCase, Posterior, Cell) {
+    let case = mirror_case(i);
+    let (model, grid) = (&case.model, case.model.grid());
+    let mut rng = ChaCha8Rng::seed_from_u64(0x1e_0002 ^ i);
+    let mut pi = Posterior::uniform(grid);
+    let mut row = rng.random_range(1..grid.height());
+    for _ in 0..LEMMA_1_MEASUREMENTS {
+        let at = Cell::new(case.axis, row);
+        let z = model.sensor().sample(model.rate(case.source, at), &mut rng);
+        pi.update(model, at, z).unwrap();
+        let goal = pi.map_cell().y.max(1);
+        row = if rng.random::<f64>() < 0.3 {
+            match row.cmp(&goal) {
+                std::cmp::Ordering::Less => row + 1,
+                std::cmp::Ordering::Greater => row - 1,
+                std::cmp::Ordering::Equal => row,
+            }
+        } else {
+            let options: Vec<usize> = [row - 1, row, row + 1]
+                .into_iter()
+                .filter(|r| (1..grid.height()).contains(r))
+                .collect();
+            options[rng.random_range(0..options.len())]
+        };
+    }
+    let next = Cell::new(case.axis, row);
+    (case, pi, next)
+}
+
+/// Lemma 1: `p_hat_k(. | x) -> p_theta*(. | x)` where the measurements inform it, even where
+/// they cannot identify theta* (no Assumption 4). In each of 200 seeded replicates of
+/// [`mirror_case`], after 5000 adaptive measurements on the axis, the total variation of
+/// `p_hat_k` from `p_theta*` is below 0.01 both at the next location measured (the lemma as
+/// the paper states it) and at the axis cell of row 0, which is never measured; meanwhile
+/// theta* and its mirror image hold the same mass, so `pi_k(theta*) <= 1/2` and the
+/// convergence is not Theorem 1's.
 #[test]
-fn lemma_1_marginal_likelihood_converges_where_measured() {
-    for seed in 0..50 {
-        let (model, pi, source, centre) = symmetric_case(seed);
-        let prior = Posterior::uniform(model.grid());
-        let before = total_variation(&model, &prior, source, centre);
-        let after = total_variation(&model, &pi, source, centre);
+fn lemma_1_marginal_likelihood_converges_without_identifiability() {
+    let mut worst: f64 = 0.0;
+    let mut failed = Vec::new();
+    for i in 0..LEMMA_1_REPLICATES {
+        let (case, pi, next) = lemma_1_replicate(i);
+        let m = &case.model;
+        let at_next = total_variation(m, &pi, case.source, next);
+        let at_probe = total_variation(m, &pi, case.source, case.probe());
+        worst = worst.max(at_next).max(at_probe);
+        if !(at_next < LEMMA_1_TOLERANCE && at_probe < LEMMA_1_TOLERANCE) {
+            failed.push(format!(
+                "replicate {i} ({}): TV {at_next:.2e} at the next location {next}, \
+                 {at_probe:.2e} at the probe {}",
+                case.describe(),
+                case.probe()
+            ));
+        }
         assert!(
-            before > 0.05 && after < 1e-6,
-            "seed {seed}: {before} -> {after}"
-        );
-        let elsewhere = total_variation(&model, &pi, source, Cell::new(6, 6));
-        assert!(
-            elsewhere > 0.05,
-            "seed {seed}: unmeasured location TV {elsewhere}"
+            (pi.prob(case.source) - pi.prob(case.mirror)).abs() < 1e-9
+                && pi.prob(case.source) < 0.5 + 1e-9,
+            "replicate {i}: pi(theta*) = {}, pi(mirror) = {}",
+            pi.prob(case.source),
+            pi.prob(case.mirror)
         );
     }
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
+    eprintln!("largest total variation on the axis: {worst:.2e}");
+}
+
+/// The companion that must fail: the same replicates, judged at theta* itself (off the
+/// axis, never measured), where theta* and its mirror image predict different counts. The
+/// predictive there tends to the even mixture of the two, not to `p_theta*`, so the total
+/// variation stays above 0.01 in most replicates (all 200 when written).
+#[test]
+fn lemma_1_check_fails_off_the_measured_axis() {
+    let mut failed = 0;
+    for i in 0..LEMMA_1_REPLICATES {
+        let (case, pi, _) = lemma_1_replicate(i);
+        if total_variation(&case.model, &pi, case.source, case.source) >= LEMMA_1_TOLERANCE {
+            failed += 1;
+        }
+    }
+    assert!(
+        10 * failed >= 9 * LEMMA_1_REPLICATES,
+        "only {failed} of {LEMMA_1_REPLICATES} replicates failed off the axis"
+    );
+    eprintln!("{failed} of {LEMMA_1_REPLICATES} replicates failed off the axis");
 }
