@@ -132,14 +132,18 @@ const STEP_CAP: usize = 300;
 /// Replicates of Theorem 2's experiment.
 const REPLICATES: u64 = 200;
 
-/// One replicate's world: a random grid from 4 x 4 to 8 x 8, 4- or 8-connectivity, the
-/// paper's plume or a sharp exponential field, and the source and start drawn apart, with
-/// sufficient resources (Assumption 5).
-fn replicate(i: u64) -> (Scenario, Cell) {
-    replicate_with_budget(i, |_, _, _| 1e9)
-}
+/// Assumption 5 holds: a search time no replicate comes near.
+const SUFFICIENT: fn(Motion, Cell, Cell) -> f64 = |_, _, _| 1e9;
 
-/// [`replicate`] with the search time `max_time(motion, start, source)`.
+/// Assumption 5 broken: just enough search time for the first measurement, a straight walk
+/// from the start to theta* and one more measurement (`2 dt + steps * move_time`, with the
+/// paper's `dt = 5` and `move_time = 1`).
+const SCANT: fn(Motion, Cell, Cell) -> f64 =
+    |motion, start, source| 2.0 * 5.0 + motion.steps_between(start, source) as f64;
+
+/// Replicate `i`'s world: a random grid from 4 x 4 to 8 x 8, 4- or 8-connectivity, the
+/// paper's plume or a sharp exponential field, and the source and start drawn apart, with
+/// the search time `max_time(motion, start, source)` ([`SUFFICIENT`] for Assumption 5).
 fn replicate_with_budget(i: u64, max_time: impl Fn(Motion, Cell, Cell) -> f64) -> (Scenario, Cell) {
     let mut rng = ChaCha8Rng::seed_from_u64(0x7e02 ^ i);
     let (w, h) = (rng.random_range(4..=8usize), rng.random_range(4..=8usize));
@@ -168,11 +172,15 @@ fn replicate_with_budget(i: u64, max_time: impl Fn(Motion, Cell, Cell) -> f64) -
     (scenario, source)
 }
 
-/// The replicates (index, steps) that did not find the source within the step cap.
-fn failures(make: impl Fn(Cell) -> Box<dyn Policy>) -> Vec<(u64, usize)> {
+/// The replicates (index, steps) of [`replicate_with_budget`] with `max_time` that did not
+/// find the source within the step cap (or the search time).
+fn failures(
+    max_time: impl Fn(Motion, Cell, Cell) -> f64 + Copy,
+    make: impl Fn(Cell) -> Box<dyn Policy>,
+) -> Vec<(u64, usize)> {
     (0..REPLICATES)
         .filter_map(|i| {
-            let (scenario, source) = replicate(i);
+            let (scenario, source) = replicate_with_budget(i, max_time);
             let policy = make(source);
             let seeds = EpisodeSeeds::derive(2021, "theorem2", "blmpc", i);
             let result = run_episode(&scenario, policy.as_ref(), seeds).unwrap();
@@ -228,7 +236,7 @@ fn first_plans_through_source(
 /// window at the latest, when written).
 #[test]
 fn lemma2_the_source_enters_a_plan_after_finitely_many_windows() {
-    let runs = first_plans_through_source(|_, _, _| 1e9);
+    let runs = first_plans_through_source(SUFFICIENT);
     let missed: Vec<usize> = (0..runs.len()).filter(|&i| runs[i].0.is_none()).collect();
     assert!(
         missed.is_empty(),
@@ -244,9 +252,7 @@ fn lemma2_the_source_enters_a_plan_after_finitely_many_windows() {
 /// and in most replicates no plan ever passes through it (176 of 200 when written).
 #[test]
 fn lemma2_check_fails_without_sufficient_resources() {
-    let runs = first_plans_through_source(|motion, start, source| {
-        2.0 * 5.0 + motion.steps_between(start, source) as f64
-    });
+    let runs = first_plans_through_source(SCANT);
     let missed = runs.iter().filter(|r| r.0.is_none()).count();
     assert!(
         2 * missed > runs.len(),
@@ -261,10 +267,34 @@ fn lemma2_check_fails_without_sufficient_resources() {
 /// 300 steps, measurements drawn from the true source by the simulator (`seek-sim`).
 #[test]
 fn theorem2_blmpc_reaches_the_source_in_every_replicate() {
-    let failed = failures(|_| Box::new(BlmpcParams::default().validate().unwrap()));
+    let failed = failures(SUFFICIENT, |_| {
+        Box::new(BlmpcParams::default().validate().unwrap())
+    });
     assert!(
         failed.is_empty(),
         "not found within {STEP_CAP} steps: {failed:?}"
+    );
+}
+
+/// The check bites: the same experiment at the same settings (the paper's parameters,
+/// `max_horizon = 40`, the same 200 replicates, step cap and seeds) with Assumption 5 broken
+/// as in Lemma 2's companion: the search time covers the first measurement, a straight walk
+/// to theta* and one more measurement. Lemma 2 fails (no plan reaches theta* in most
+/// replicates), so Theorem 2 does: most replicates end without the source (181 of 200 when
+/// written).
+#[test]
+fn theorem2_check_fails_without_sufficient_resources() {
+    let failed = failures(SCANT, |_| {
+        Box::new(BlmpcParams::default().validate().unwrap())
+    });
+    assert!(
+        2 * failed.len() as u64 > REPLICATES,
+        "only {} of {REPLICATES} replicates without sufficient resources failed",
+        failed.len()
+    );
+    eprintln!(
+        "{} of {REPLICATES} replicates without sufficient resources failed",
+        failed.len()
     );
 }
 
@@ -292,24 +322,25 @@ impl Policy for Misled {
     }
 }
 
-/// The check bites: the same experiment with the belief zeroed at theta* fails it. The
-/// horizon is clamped to 10 here only for speed: a misled robot searches to the step cap
-/// with a spread belief, where eq. (10) asks for long horizons (2.5 minutes for the 200
-/// replicates at 40 in a debug build, 1 s at 10); the theorem's check holds for any horizon
-/// rule.
+/// The check bites with Assumption 3 broken too: the same experiment at the same settings,
+/// with sufficient resources, but the belief zeroed at theta* before every decision, fails
+/// it in most replicates. Ignored in the everyday run for its cost, not its outcome: a misled
+/// robot plans at `max_horizon = 40` with a spread belief until the step cap (about 7.5
+/// minutes for the 200 replicates in a release build). Run it with
+/// `cargo test --release --workspace --test convergence -- --ignored`.
 #[test]
+#[ignore = "about 7.5 minutes in a release build; run with --ignored"]
 fn theorem2_check_fails_when_the_prior_excludes_the_source() {
-    let failed = failures(|hidden| {
+    let failed = failures(SUFFICIENT, |hidden| {
         Box::new(Misled {
-            inner: BlmpcParams {
-                max_horizon: 10,
-                ..BlmpcParams::default()
-            }
-            .validate()
-            .unwrap(),
+            inner: BlmpcParams::default().validate().unwrap(),
             hidden,
         })
     });
-    assert!(!failed.is_empty(), "the check did not bite");
+    assert!(
+        2 * failed.len() as u64 > REPLICATES,
+        "only {} of {REPLICATES} misled replicates failed",
+        failed.len()
+    );
     eprintln!("{} of {REPLICATES} misled replicates failed", failed.len());
 }
