@@ -5,6 +5,11 @@
 //! then at more seeds (`PROPTEST_RNG_SEED`): given ones, or fresh ones drawn from the clock
 //! and printed, so that a failure replays with `--seeds`. Proptest saves a failing case it
 //! has shrunk in the test's `.proptest-regressions` file, which is committed with the fix.
+//!
+//! Each run is one `cargo test --workspace` over the targets that hold property tests: the
+//! whole workspace, so that features unify as in every other build of the workspace and the
+//! dependencies already built are reused (a `--package` build resolves features for that
+//! package alone and rebuilds the dependencies whose features differ).
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -24,7 +29,8 @@ const DEFAULT_CASES: u32 = 3000;
 /// Seeds drawn at random by default, besides the tests' fixed ones.
 const DEFAULT_RANDOM: usize = 3;
 
-const USAGE: &str = "usage: cargo xtask soak [--cases N] [--seeds S,S,...] [--random K] [--debug]";
+const USAGE: &str =
+    "usage: cargo xtask soak [--cases N] [--seeds S,S,...] [--random K] [--no-fixed] [--debug]";
 
 /// Options of `cargo xtask soak`.
 #[derive(Debug)]
@@ -32,6 +38,9 @@ struct Options {
     cases: u32,
     seeds: Vec<u64>,
     random: usize,
+    /// Whether to run at the tests' own fixed seeds first (CI's everyday test run already
+    /// does, at the default case counts).
+    fixed: bool,
     release: bool,
 }
 
@@ -40,6 +49,7 @@ fn parse(flags: &[String]) -> Result<Options> {
         cases: DEFAULT_CASES,
         seeds: Vec::new(),
         random: DEFAULT_RANDOM,
+        fixed: true,
         release: true,
     };
     let mut it = flags.iter();
@@ -74,6 +84,7 @@ fn parse(flags: &[String]) -> Result<Options> {
                     .with_context(|| format!("--random must be an integer, got {v:?}"))?;
             }
             "--debug" => o.release = false,
+            "--no-fixed" => o.fixed = false,
             other => bail!("unknown flag {other:?}; {USAGE}"),
         }
     }
@@ -98,7 +109,10 @@ fn random_seeds(n: usize) -> Vec<u64> {
 /// Whether a source file holds a property test.
 fn has_property_tests(path: &Path) -> Result<bool> {
     let text = fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    Ok(text.contains("proptest! {") || text.contains("proptest!{"))
+    // A `proptest!` block, or a runner built by hand (a test that caps its own case count).
+    Ok(text.contains("proptest! {")
+        || text.contains("proptest!{")
+        || text.contains("TestRunner::new("))
 }
 
 /// `.rs` files under `dir`, recursively, in sorted order.
@@ -176,14 +190,54 @@ fn property_test_targets(root: &Path) -> Result<BTreeMap<String, Vec<String>>> {
     Ok(targets)
 }
 
+/// The `cargo test` target flags of every property test of the workspace, without repeats
+/// (`--lib` runs the unit tests of every library, `--test NAME` a test file of that name in
+/// any crate).
+fn workspace_target_flags(targets: &BTreeMap<String, Vec<String>>) -> Vec<String> {
+    let mut lib = false;
+    let mut tests = std::collections::BTreeSet::new();
+    for flags in targets.values() {
+        let mut it = flags.iter();
+        while let Some(f) = it.next() {
+            match f.as_str() {
+                "--lib" => lib = true,
+                "--test" => {
+                    tests.insert(it.next().expect("--test has a name").clone());
+                }
+                _ => {}
+            }
+        }
+    }
+    let mut out = Vec::new();
+    if lib {
+        out.push("--lib".to_string());
+    }
+    for t in tests {
+        out.extend(["--test".to_string(), t]);
+    }
+    out
+}
+
 /// Runs the soak with `flags`.
 pub(crate) fn soak(ws: &Workspace, flags: &[String]) -> Result<()> {
     let mut o = parse(flags)?;
     o.seeds.extend(random_seeds(o.random));
-    let runs: Vec<Option<u64>> = std::iter::once(None)
+    let runs: Vec<Option<u64>> = o
+        .fixed
+        .then_some(None)
+        .into_iter()
         .chain(o.seeds.iter().copied().map(Some))
         .collect();
+    ensure!(
+        !runs.is_empty(),
+        "--no-fixed with no seeds leaves nothing to run; {USAGE}"
+    );
     let targets = property_test_targets(&ws.root)?;
+    let target_flags = workspace_target_flags(&targets);
+    eprintln!(
+        "soak: property tests in {}",
+        targets.keys().cloned().collect::<Vec<_>>().join(", ")
+    );
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut failed = Vec::new();
     let start = Instant::now();
@@ -192,39 +246,43 @@ pub(crate) fn soak(ws: &Workspace, flags: &[String]) -> Result<()> {
             || "the tests' fixed seeds".to_string(),
             |s| format!("PROPTEST_RNG_SEED={s}"),
         );
-        for (package, flags) in &targets {
-            eprintln!(
-                "soak: PROPTEST_CASES={} with {label}: {package} {}",
-                o.cases,
-                flags.join(" ")
-            );
-            let mut cmd = Command::new(&cargo);
-            cmd.current_dir(&ws.root)
-                .args(["test", "--no-fail-fast", "--quiet", "--package", package])
-                .args(flags)
-                .env("PROPTEST_CASES", o.cases.to_string());
-            if o.release {
-                cmd.arg("--release");
-            }
-            if let Some(s) = seed {
-                cmd.env("PROPTEST_RNG_SEED", s.to_string());
-            }
-            let t = Instant::now();
-            let status = cmd.status().context("running cargo test")?;
-            eprintln!(
-                "soak: {package} with {label}: {} in {:.0} s",
-                if status.success() { "passed" } else { "FAILED" },
-                t.elapsed().as_secs_f64()
-            );
-            if !status.success() {
-                failed.push(format!("{package} with {label}"));
-            }
+        eprintln!(
+            "soak: PROPTEST_CASES={} with {label}: cargo test --workspace {}",
+            o.cases,
+            target_flags.join(" ")
+        );
+        let mut cmd = Command::new(&cargo);
+        cmd.current_dir(&ws.root)
+            .args([
+                "test",
+                "--workspace",
+                "--locked",
+                "--no-fail-fast",
+                "--quiet",
+            ])
+            .args(&target_flags)
+            .env("PROPTEST_CASES", o.cases.to_string());
+        if o.release {
+            cmd.arg("--release");
+        }
+        if let Some(s) = seed {
+            cmd.env("PROPTEST_RNG_SEED", s.to_string());
+        }
+        let t = Instant::now();
+        let status = cmd.status().context("running cargo test")?;
+        eprintln!(
+            "soak: {label}: {} in {:.0} s",
+            if status.success() { "passed" } else { "FAILED" },
+            t.elapsed().as_secs_f64()
+        );
+        if !status.success() {
+            failed.push(label);
         }
     }
     ensure!(
         failed.is_empty(),
         "property tests failed at {} cases with {} (replay a seed with `cargo xtask soak \
-         --cases {} --seeds S --random 0`)",
+         --cases {} --seeds S --random 0 --no-fixed`)",
         o.cases,
         failed.join(", "),
         o.cases
@@ -248,13 +306,19 @@ mod tests {
 
     #[test]
     fn flags_parse_and_bad_values_name_the_flag() {
-        let o = parse(&flags("--cases 640 --seeds 1,22 --random 0 --debug")).unwrap();
+        let o = parse(&flags(
+            "--cases 640 --seeds 1,22 --random 0 --no-fixed --debug",
+        ))
+        .unwrap();
         assert_eq!(
-            (o.cases, o.seeds.as_slice(), o.random, o.release),
-            (640, &[1, 22][..], 0, false)
+            (o.cases, o.seeds.as_slice(), o.random, o.fixed, o.release),
+            (640, &[1, 22][..], 0, false, false)
         );
         let o = parse(&[]).unwrap();
-        assert_eq!((o.cases, o.random, o.release), (3000, 3, true));
+        assert_eq!(
+            (o.cases, o.random, o.fixed, o.release),
+            (3000, 3, true, true)
+        );
         for (bad, named) in [
             ("--cases 0", "--cases"),
             ("--cases x", "--cases"),
@@ -278,6 +342,12 @@ mod tests {
         );
         assert!(targets["seek-plan"].contains(&"--lib".to_string()));
         assert!(!targets.contains_key("seek-core"), "{targets:?}");
+        let flags = workspace_target_flags(&targets);
+        assert_eq!(flags.iter().filter(|f| *f == "--lib").count(), 1);
+        assert!(
+            flags.windows(2).any(|w| w == ["--test", "lookahead"]),
+            "{flags:?}"
+        );
     }
 
     #[test]

@@ -224,21 +224,50 @@ fn check(inst: &Instance) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-proptest! {
-    #![proptest_config(config(12))]
+/// Cases per long-horizon property test: few, as each solves a plan of 20 to 40 steps twice.
+const CASES: u32 = 12;
 
-    /// Belief on a few cells of a grid up to 8 x 8, horizons 20 to 40.
-    #[test]
-    fn branch_and_bound_is_exact_at_long_horizons(inst in sparse_instance()) {
-        check(&inst)?;
-    }
+/// The case count that `PROPTEST_CASES` stands for elsewhere: the usual default of the
+/// workspace's property tests (300 or so), of which `CASES` here is a twenty-fifth.
+const USUAL_CASES: u32 = 300;
 
-    /// Belief on every cell of a tiny grid, horizons 20 to 40: every step pays, so every
-    /// route is a candidate and revisits decay on all cells at once.
-    #[test]
-    fn branch_and_bound_is_exact_at_long_horizons_on_tiny_grids(inst in dense_instance()) {
-        check(&inst)?;
+/// Runs `check` on instances from `strategy`, as `proptest!` would (proptest's seed and
+/// failure file), but reads `PROPTEST_CASES` as a depth relative to [`USUAL_CASES`] rather
+/// than as a count: 3000 (the deeper probe, `cargo xtask soak`, ten times the usual) runs
+/// 120 cases here, ten times `CASES`; 3000 instances would take most of an hour.
+fn run_at_depth(name: &'static str, strategy: impl Strategy<Value = Instance>) {
+    let mut config = proptest::test_runner::contextualize_config(config(CASES));
+    if let Some(asked) = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+    {
+        config.cases = (asked.saturating_mul(CASES)).div_ceil(USUAL_CASES).max(1);
     }
+    config.source_file = Some(file!());
+    config.test_name = Some(name);
+    let mut runner = proptest::test_runner::TestRunner::new(config);
+    if let Err(e) = runner.run(&strategy, |inst| check(&inst)) {
+        panic!("{e}\n{runner}");
+    }
+}
+
+/// Belief on a few cells of a grid up to 8 x 8, horizons 20 to 40.
+#[test]
+fn branch_and_bound_is_exact_at_long_horizons() {
+    run_at_depth(
+        "branch_and_bound_is_exact_at_long_horizons",
+        sparse_instance(),
+    );
+}
+
+/// Belief on every cell of a tiny grid, horizons 20 to 40: every step pays, so every route
+/// is a candidate and revisits decay on all cells at once.
+#[test]
+fn branch_and_bound_is_exact_at_long_horizons_on_tiny_grids() {
+    run_at_depth(
+        "branch_and_bound_is_exact_at_long_horizons_on_tiny_grids",
+        dense_instance(),
+    );
 }
 
 /// The comparison bites: a solver that gets the decay of revisits wrong (plans made with
