@@ -21,6 +21,17 @@ pub enum Error {
         /// The rate returned.
         value: f64,
     },
+    /// An unbounded sensor whose mean count at the largest rate is too large to enumerate
+    /// its outcomes (predictive distributions and expected entropies sum over them).
+    #[error(
+        "mean count per measurement at the largest rate must be <= {limit}, got {mean} (release rate or dt too large)"
+    )]
+    MeanCountTooLarge {
+        /// `max_rate * dt`.
+        mean: f64,
+        /// The largest mean count allowed.
+        limit: f64,
+    },
     /// A measurement outside the sensor's outcomes.
     #[error("measurement {z} is not an outcome of a sensor with {categories} categories")]
     InvalidOutcome {

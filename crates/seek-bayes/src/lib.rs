@@ -59,7 +59,7 @@ mod table;
 
 pub use error::{Error, Result, check_same_grid};
 pub use map::GridMap;
-pub use model::{OUTCOME_TAIL, ObservationModel};
+pub use model::{MAX_MEAN_COUNT, OUTCOME_TAIL, ObservationModel};
 pub use posterior::Posterior;
 pub use table::{GridRows, OffsetTable};
 

@@ -14,6 +14,12 @@ use crate::{Error, Result};
 /// `P(z >= n) <= OUTCOME_TAIL` at the largest rate on the grid.
 pub const OUTCOME_TAIL: f64 = 1e-12;
 
+/// The largest mean count per measurement, at the largest rate on the grid, of a sensor with
+/// unbounded counts: its outcomes `0..n` are enumerated with `n` a few standard deviations
+/// above the mean, so a mean of `1e6` already means about a million outcomes per sum (the
+/// paper's plume gives a mean of at most a few counts).
+pub const MAX_MEAN_COUNT: f64 = 1e6;
+
 /// At most this many per-outcome likelihood tables are cached; rarer outcomes are computed
 /// when they occur.
 const MAX_CACHED_OUTCOMES: u32 = 256;
@@ -46,7 +52,8 @@ impl ObservationModel {
     ///
     /// # Errors
     /// [`Error::InvalidRate`] if the field gives a negative, NaN or infinite rate anywhere
-    /// on the grid.
+    /// on the grid; [`Error::MeanCountTooLarge`] if the sensor's counts are unbounded and
+    /// their mean at the largest rate exceeds [`MAX_MEAN_COUNT`].
     pub fn new(grid: Grid, field: Arc<dyn Field>, sensor: Arc<dyn Sensor>) -> Result<Self> {
         let origin = Cell::new(grid.width() - 1, grid.height() - 1);
         let valid = |v: f64| v.is_finite() && v >= 0.0;
@@ -86,6 +93,13 @@ impl ObservationModel {
             }
             (None, max)
         };
+        let mean = max_rate * sensor.dt();
+        if sensor.categories().is_none() && !(mean <= MAX_MEAN_COUNT) {
+            return Err(Error::MeanCountTooLarge {
+                mean,
+                limit: MAX_MEAN_COUNT,
+            });
+        }
         let outcomes = sensor.outcome_count(max_rate, OUTCOME_TAIL).max(1);
         let cached = if kernel.is_some() {
             outcomes.min(MAX_CACHED_OUTCOMES) as usize

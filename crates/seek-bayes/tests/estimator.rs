@@ -332,3 +332,35 @@ fn priors_are_validated() {
     assert!(Posterior::from_weights(grid, &[1.0; 3]).is_err());
     assert!(Posterior::uniform_except(grid, &[Cell::new(0, 0)]).is_ok());
 }
+
+/// Found by fuzzing (a release rate of `1e300`): a sensor with unbounded counts whose mean at
+/// the largest rate is too large to enumerate its outcomes is refused with its mean, not
+/// left to overflow or to enumerate billions of outcomes; bounded sensors take any rate.
+#[test]
+fn a_mean_count_too_large_to_enumerate_is_refused() {
+    let grid = Grid::new(3, 2).unwrap();
+    let field = |release_rate: f64| -> Arc<dyn Field> {
+        Arc::new(
+            seek_field::ExponentialParams {
+                release_rate,
+                length: 1.0,
+            }
+            .validate()
+            .unwrap(),
+        )
+    };
+    let poisson: Arc<dyn seek_field::Sensor> = Arc::new(PoissonSensor::new(1.0).unwrap());
+    for rate in [2e6, 1e300] {
+        let e = ObservationModel::new(grid, field(rate), poisson.clone()).unwrap_err();
+        assert!(
+            matches!(e, seek_bayes::Error::MeanCountTooLarge { mean, .. } if mean == rate),
+            "{e}"
+        );
+        assert!(e.to_string().contains("<= 1000000"), "{e}");
+        let binary: Arc<dyn seek_field::Sensor> =
+            Arc::new(seek_field::BinarySensor::new(1.0).unwrap());
+        assert!(ObservationModel::new(grid, field(rate), binary).is_ok());
+    }
+    let at_limit = ObservationModel::new(grid, field(seek_bayes::MAX_MEAN_COUNT), poisson).unwrap();
+    assert!(at_limit.outcome_count() > 1_000_000);
+}

@@ -75,10 +75,15 @@ impl Sensor for PoissonSensor {
 
     fn outcome_count(&self, max_rate: f64, tail: f64) -> u32 {
         let mean = max_rate * self.dt;
+        // No count a u32 holds leaves less than `tail` above it: saturate (the estimator
+        // refuses such a model). The walk below would overflow its start.
+        if !(mean < f64::from(u32::MAX)) {
+            return u32::MAX;
+        }
         let tail = math::ln(tail.max(f64::MIN_POSITIVE));
         // P(Z >= n) falls with n; start at the mean and walk up.
         let mut n = mean.floor().max(0.0) as u32 + 1;
-        while poisson_tail_log(n, mean) > tail {
+        while n < u32::MAX && poisson_tail_log(n, mean) > tail {
             n += 1;
         }
         n
@@ -220,6 +225,19 @@ mod tests {
         let n = s.outcome_count(2.2, 1e-12);
         assert!(poisson_tail_log(n, 11.0) <= 1e-12_f64.ln());
         assert!(poisson_tail_log(n - 1, 11.0) > 1e-12_f64.ln());
+    }
+
+    /// Found by fuzzing: a mean count past `u32::MAX` overflowed the walk's start.
+    #[test]
+    fn outcome_count_saturates_where_no_u32_count_bounds_the_tail() {
+        let s = PoissonSensor::new(1e3).unwrap();
+        for rate in [4.3e6, 1e300, f64::INFINITY, f64::NAN] {
+            assert_eq!(s.outcome_count(rate, 1e-12), u32::MAX, "rate {rate}");
+        }
+        // Where a count can, the walk runs and stops a few standard deviations (1e3) above
+        // the mean.
+        let n = s.outcome_count(1e3, 1e-12);
+        assert!(n > 1_000_000 && n < 1_010_000, "{n}");
     }
 
     #[test]
