@@ -239,6 +239,13 @@ alpha = 0.5
         let e = config_error(&BASE.replace("episodes = 2", "episodes = \"two\""));
         assert_eq!((e.line, e.key.as_deref()), (Some(2), Some("episodes")));
         assert!(e.message.contains("invalid type"), "{}", e.message);
+        // Found by fuzzing: a run lays out every job first, and 10^10 episodes asked for
+        // half a terabyte there.
+        let e = config_error(&BASE.replace("episodes = 2", "episodes = 10000000000"));
+        assert_eq!(
+            e.to_string(),
+            "t.toml:2: episodes = 10000000000: must be <= 1000000, got 10000000000"
+        );
         let e = config_error(&BASE.replace("start = [0, 0]", "start = [9, 0]"));
         assert_eq!(
             e.to_string(),

@@ -112,6 +112,11 @@ fn build_policies(policies: &Table, registry: &Registry) -> Result<Vec<NamedPoli
     Ok(out)
 }
 
+/// The most episodes a variant may ask for: a run lays out every job before it starts, and
+/// fuzzing found that `episodes = 10^10` asked for half a terabyte there. A million episodes
+/// per policy is days of simulation already (the largest committed configuration has 10^4).
+pub(crate) const MAX_EPISODES: u64 = 1_000_000;
+
 /// Validates one variant.
 pub(crate) fn build_variant(
     raw: &RawVariant,
@@ -121,6 +126,12 @@ pub(crate) fn build_variant(
     check_name("name", &params.name, true)?;
     if params.episodes == 0 {
         return Err(Problem::new("episodes", "must be >= 1"));
+    }
+    if params.episodes > MAX_EPISODES {
+        return Err(Problem::new(
+            "episodes",
+            format!("must be <= {MAX_EPISODES}, got {}", params.episodes),
+        ));
     }
     if raw.label.is_empty() || raw.label.chars().any(char::is_control) {
         return Err(Problem::new(
