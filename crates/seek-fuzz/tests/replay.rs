@@ -40,7 +40,13 @@ fn the_corpus_and_the_regressions_replay_without_a_panic() {
             .iter()
             .chain(&inputs(&fuzz_dir().join("regressions").join(target)))
         {
-            let bytes = std::fs::read(path).unwrap();
+            let bytes = match std::fs::read(path) {
+                Ok(bytes) => bytes,
+                // A fuzzer running beside the test replaces the inputs it grows (hash-named,
+                // not committed) while the test lists them.
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                Err(e) => panic!("reading {}: {e}", path.display()),
+            };
             let outcome = std::panic::catch_unwind(|| harness(&bytes));
             assert!(outcome.is_ok(), "{target} panics on {}", path.display());
             replayed += 1;

@@ -509,10 +509,16 @@ fn two_runs_on_one_folder_refuse_each_other_and_a_killed_holder_is_taken_over() 
         .stdout(Stdio::null())
         .spawn()
         .unwrap();
-    // The first run holds the lock once it has written its name into the lock file.
+    // The first run holds the lock once it has written its name into the lock file; the
+    // merge below reads the folder as a run folder, so wait for its `episodes.jsonl` too
+    // (in a release build the check used to come between the two and the merge failed on
+    // the folder, not on the lock).
     let lock = out.join("small/.lock");
+    let first_records = out.join("small/episodes.jsonl");
     let started = Instant::now();
-    while !std::fs::read_to_string(&lock).is_ok_and(|t| t.contains("seek run, process")) {
+    while !(std::fs::read_to_string(&lock).is_ok_and(|t| t.contains("seek run, process"))
+        && first_records.exists())
+    {
         assert!(
             started.elapsed() < Duration::from_secs(60),
             "the first run never took the lock"
