@@ -136,8 +136,18 @@ pub(crate) fn robustness(ws: &Workspace, quick: bool) -> Result<Vec<Output>> {
     let trace = scratch.join("puff-blmpc-0.json");
     let trace_str = trace.to_str().context("non-UTF-8 path")?;
     ws.seek(&[
-        "trace", CONFIG, "--scenario", "puff", "--policy", "blmpc", "--episode", "0",
-        "--world-at", "400", "--out", trace_str,
+        "trace",
+        CONFIG,
+        "--scenario",
+        "puff",
+        "--policy",
+        "blmpc",
+        "--episode",
+        "0",
+        "--world-at",
+        "400",
+        "--out",
+        trace_str,
     ])?;
     let figure = scratch.join("robustness-puff-search");
     let figure_str = figure.to_str().context("non-UTF-8 path")?;

@@ -117,8 +117,8 @@ pub fn fit_plume(recording: &Recording, source: Cell, model: &PlumeParams) -> Re
         ));
     }
     let dt = recording.frame_time;
-    let configured = mean_hits(grid, source, *model, dt)
-        .map_or(f64::INFINITY, |mu| deviance(&observed, &mu));
+    let configured =
+        mean_hits(grid, source, *model, dt).map_or(f64::INFINITY, |mu| deviance(&observed, &mu));
     let mut best: Option<(f64, PlumeParams, Vec<f64>)> = None;
     for kd in -4..=8 {
         for kt in 0..=18 {
