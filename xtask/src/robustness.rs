@@ -65,7 +65,7 @@ fn row_value(config: &str, label: &str, key: &str) -> Result<f64> {
         .with_context(|| format!("{CONFIG}: row {label:?}: {key} is not a number"))
 }
 
-/// Runs the task; `quick` runs 4 episodes per cell into the `-quick` files.
+/// Runs the task; `quick` runs `QUICK_EPISODES` per cell into the `-quick` files.
 pub(crate) fn robustness(ws: &Workspace, quick: bool) -> Result<Vec<Output>> {
     let scratch = ws.scratch(if quick {
         "robustness-quick"
