@@ -88,7 +88,7 @@ fn run() -> Result<()> {
         "table1" => table1::table(&ws, extended)?,
         "figure1" => table1::figure(&ws)?,
         "isotropic" => isotropic::isotropic(&ws)?,
-        "robustness" => robustness::robustness(&ws, quick)?,
+        "robustness" => robustness::robustness(&ws, quick, check)?,
         "reproduce" => {
             ensure!(
                 !extended,
@@ -208,6 +208,11 @@ impl Workspace {
             root,
             seek: std::cell::OnceCell::new(),
         })
+    }
+
+    /// The folder that holds every task's scratch folders, `target/xtask/`.
+    pub(crate) fn scratch_dir(&self) -> &Path {
+        &self.scratch
     }
 
     /// A fresh scratch folder for one task's intermediate files.

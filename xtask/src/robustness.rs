@@ -9,6 +9,12 @@
 //!    configuration's plume keys for those rows are the fitted ones.
 //! 3. Run the configuration (`--quick`: 2 episodes per cell, the CI's check) and render
 //!    `docs/results/robustness{,-quick}.{md,csv}` and the fit's figure.
+//!
+//! The full table (4,800 episodes, about an hour and a half on two cores) keeps its episodes
+//! in `target/xtask/robustness-run/` and runs with `seek run --resume`: an interrupted
+//! `cargo xtask robustness` continues from the episodes already recorded, which the runner
+//! guarantees gives the numbers of a run straight through. `--check` starts that folder
+//! afresh, so that a check never trusts episodes an older build recorded.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -65,8 +71,9 @@ fn row_value(config: &str, label: &str, key: &str) -> Result<f64> {
         .with_context(|| format!("{CONFIG}: row {label:?}: {key} is not a number"))
 }
 
-/// Runs the task; `quick` runs `QUICK_EPISODES` per cell into the `-quick` files.
-pub(crate) fn robustness(ws: &Workspace, quick: bool) -> Result<Vec<Output>> {
+/// Runs the task; `quick` runs `QUICK_EPISODES` per cell into the `-quick` files; `fresh`
+/// (the `--check`) clears the full table's kept episodes first.
+pub(crate) fn robustness(ws: &Workspace, quick: bool, fresh: bool) -> Result<Vec<Output>> {
     let scratch = ws.scratch(if quick {
         "robustness-quick"
     } else {
@@ -170,23 +177,45 @@ pub(crate) fn robustness(ws: &Workspace, quick: bool) -> Result<Vec<Output>> {
         });
     }
 
-    // 3. The table.
-    let out = scratch.to_str().context("non-UTF-8 path")?;
+    // 3. The table: the quick one in the scratch folder, the full one in a folder kept
+    // across invocations and resumed.
+    let run_dir = if quick {
+        scratch.clone()
+    } else {
+        let kept = ws.scratch_dir().join("robustness-run");
+        if fresh && kept.exists() {
+            fs::remove_dir_all(&kept).with_context(|| format!("clearing {}", kept.display()))?;
+        }
+        fs::create_dir_all(&kept)?;
+        kept
+    };
+    let out = run_dir.to_str().context("non-UTF-8 path")?;
     let episodes = QUICK_EPISODES.to_string();
     let mut args = vec!["run", CONFIG, "--out", out, "--quiet"];
     if quick {
         args.extend(["--episodes", &episodes]);
+    } else {
+        args.push("--resume");
     }
     ws.seek(&args)?;
-    let records = read_jsonl(&scratch.join("robustness").join("episodes.jsonl"))?;
+    let mut records = read_jsonl(&run_dir.join("robustness").join("episodes.jsonl"))?;
+    // The log is in finishing order, which threads and resumption change: sum in episode
+    // order so that the table's last digits do not depend on them.
+    records.sort_by_key(|r| r["episode"].as_u64());
     let mut cells: BTreeMap<(String, String), Cell> = BTreeMap::new();
-    let mut worlds: Vec<String> = Vec::new();
+    // The rows in the configuration's sweep order.
+    let worlds: Vec<String> = config_text
+        .lines()
+        .filter_map(|l| l.split("label = \"").nth(1)?.split('"').next())
+        .map(str::to_owned)
+        .collect();
     for r in &records {
         let world = r["scenario"].as_str().context("record without scenario")?;
         let policy = r["policy"].as_str().context("record without policy")?;
-        if !worlds.iter().any(|w| w == world) {
-            worlds.push(world.to_owned());
-        }
+        ensure!(
+            worlds.iter().any(|w| w == world),
+            "{CONFIG} has no row {world:?}, which the run recorded"
+        );
         let cell = cells.entry((world.into(), policy.into())).or_default();
         cell.times
             .push(r["search_time"].as_f64().context("no search_time")?);
