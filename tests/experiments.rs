@@ -16,19 +16,61 @@ fn repo() -> PathBuf {
 }
 
 /// Every configuration in `configs/` validates with the standard policies.
+///
+/// A replay row reads a movie that a clean checkout does not hold (`cargo xtask robustness`
+/// records it): such a configuration is validated with its replay pointed at a short movie
+/// recorded, as the xtask does, from the configuration's own `puff` row, so that the replay
+/// row's keys and its grid are checked too.
 #[test]
 fn shipped_configurations_validate() {
+    let registry = Registry::standard();
+    let tmp = tempfile::tempdir().unwrap();
     let mut n = 0;
+    let mut replays = 0;
     for entry in std::fs::read_dir(repo().join("configs")).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "toml") {
-            if let Err(e) = load_experiment(&path, Overrides::default(), &Registry::standard()) {
-                panic!("{e}");
-            }
-            n += 1;
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
         }
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let text = if text.contains("kind = \"replay\"") {
+            replays += 1;
+            let without_replay: String = text
+                .lines()
+                .filter(|l| !l.contains("kind = \"replay\""))
+                .map(|l| format!("{l}\n"))
+                .collect();
+            let recording =
+                parse_experiment(&without_replay, &origin, Overrides::default(), &registry)
+                    .unwrap_or_else(|e| panic!("{e}"));
+            let movie = seek_runner::movie::record(&recording, Some("puff"), 0, 3, 1.0)
+                .unwrap_or_else(|e| panic!("{origin}: recording its puff row: {e}"));
+            let movie_path = tmp.path().join("movie.npy");
+            seek_runner::movie::write_npy(&movie, &movie_path).unwrap();
+            let pointed: String = text
+                .lines()
+                .map(|l| {
+                    if l.contains("kind = \"replay\"") {
+                        let at = l.find("path = \"").expect("a replay row names its path") + 8;
+                        let end = at + l[at..].find('"').unwrap();
+                        format!("{}{}{}\n", &l[..at], movie_path.display(), &l[end..])
+                    } else {
+                        format!("{l}\n")
+                    }
+                })
+                .collect();
+            pointed
+        } else {
+            text
+        };
+        if let Err(e) = parse_experiment(&text, &origin, Overrides::default(), &registry) {
+            panic!("{e}");
+        }
+        n += 1;
     }
     assert!(n >= 1);
+    assert!(replays >= 1, "configs/robustness.toml has a replay row");
 }
 
 const SWEEP: &str = r#"
