@@ -18,12 +18,12 @@ use crate::{Workspace, read_jsonl};
 pub(crate) const DEFAULT_CPU: &str = "SandyBridge";
 
 /// The reduced reproduction: configuration, its `name`, and episodes per (scenario,
-/// policy) (`None`: the configuration's own): 16 + 8 + 200 episodes. Table I contributes
-/// few: without FMA, every fused multiply-add of the estimator is a software `fma`, and
-/// under emulation one of its BLMPC episodes takes tens of seconds.
+/// policy) (`None`: the configuration's own): 16 + 100 + 200 episodes, the Table I ones
+/// both scenarios of BLMPC and expected rate, where a libm that differs once changes
+/// `final_entropy` in most records.
 const RUNS: [(&str, &str, Option<u64>); 3] = [
     ("configs/tiny.toml", "tiny", None),
-    ("configs/table1.toml", "table1", Some(2)),
+    ("configs/table1.toml", "table1", Some(25)),
     (
         "configs/otto-isotropic-19.toml",
         "otto-isotropic-19",

@@ -12,13 +12,13 @@ pub const LANES: usize = 4;
 /// An instruction set with 4-lane `f64` vectors: AVX2 + FMA where the CPU has it (chosen at
 /// run time), pulp's portable 4-lane emulation otherwise. Every operation rounds exactly
 /// once in both and the lane layout is the same, so a kernel gives bit-identical results on
-/// every machine. [`Engine::widest`] may also choose AVX-512's 8 lanes, for the kernels
-/// written for both widths (the estimator's update, whose 8 accumulators per row are two
+/// every machine. [`Engine::widest`] may also choose AVX-512's 8 lanes (with the `avx512`
+/// feature), for the kernels written for both widths (the estimator's update, whose 8 accumulators per row are two
 /// 4-lane vectors or one 8-lane vector, the same lanes).
 #[derive(Debug, Clone, Copy)]
 pub enum Engine {
-    /// AVX-512 (8 lanes); only from [`Engine::widest`].
-    #[cfg(target_arch = "x86_64")]
+    /// AVX-512 (8 lanes); only from [`Engine::widest`], with the `avx512` feature.
+    #[cfg(all(target_arch = "x86_64", feature = "avx512"))]
     V4(pulp::x86::V4),
     /// AVX2 + FMA.
     #[cfg(target_arch = "x86_64")]
@@ -44,11 +44,11 @@ impl Engine {
         Self::Portable
     }
 
-    /// The widest engine of this CPU: [`Engine::new`]'s, or AVX-512 where the CPU has it,
-    /// for kernels written for 8 lanes as well as 4.
+    /// The widest engine of this CPU: [`Engine::new`]'s, or AVX-512 where the CPU has it
+    /// and the `avx512` feature is on, for kernels written for 8 lanes as well as 4.
     #[must_use]
     pub fn widest() -> Self {
-        #[cfg(target_arch = "x86_64")]
+        #[cfg(all(target_arch = "x86_64", feature = "avx512"))]
         if let Some(v4) = pulp::x86::V4::try_new() {
             return Self::V4(v4);
         }
@@ -65,7 +65,7 @@ impl Engine {
     #[inline(always)]
     pub fn run<Op: WithSimd>(self, op: Op) -> Op::Output {
         match self {
-            #[cfg(target_arch = "x86_64")]
+            #[cfg(all(target_arch = "x86_64", feature = "avx512"))]
             Self::V4(v4) => Simd::vectorize(v4, op),
             #[cfg(target_arch = "x86_64")]
             Self::V3(v3) => Simd::vectorize(v3, op),

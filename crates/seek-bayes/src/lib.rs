@@ -20,7 +20,9 @@
 //! [`seek-sim`](https://docs.rs/seek-sim) and the runner
 //! [`seek-runner`](https://docs.rs/seek-runner).
 //!
-//! No optional Cargo features.
+//! One optional Cargo feature, off by default: `avx512` runs the estimator's update on
+//! AVX-512's 8 lanes where the CPU has it (the same bits as the 4-lane engines, faster on
+//! such CPUs); it needs Rust 1.89, above the crate's minimum supported version, 1.85.
 //!
 //! # Example
 //! ```
