@@ -143,9 +143,15 @@ def test_the_gil_is_released_while_episodes_run(root: Path) -> None:
 
     ticker = threading.Thread(target=tick)
     ticker.start()
+    # Runs of 150 episodes until a fifth of a second has passed: one run takes 0.05-0.5 s
+    # by the machine and its load, too short on a fast one to count ticks against.
     start = time.perf_counter()
-    seek.run(config, episodes=150, threads=1)
-    elapsed = time.perf_counter() - start
+    runs = 0
+    elapsed = 0.0
+    while elapsed < 0.2:
+        seek.run(config, episodes=150, threads=1)
+        runs += 1
+        elapsed = time.perf_counter() - start
     # The same time with the GIL free (this thread asleep): the ticker's rate on this
     # machine at its present load.
     time.sleep(elapsed)
@@ -153,9 +159,8 @@ def test_the_gil_is_released_while_episodes_run(root: Path) -> None:
     ticker.join()
     during = [t for t in ticks if start < t < start + elapsed]
     idle = [t for t in ticks if start + elapsed < t < start + 2 * elapsed]
-    # A thread that held the GIL for the whole run would leave the ticker a few ticks
-    # at most (the run has no Python code to switch out of); a released GIL leaves it
-    # about as many as when idle.
-    assert elapsed > 0.05, elapsed
+    # A thread that held the GIL for each whole run would leave the ticker a few ticks
+    # between runs at most (a run has no Python code to switch out of); a released GIL
+    # leaves it about as many as when idle.
     assert len(idle) > 10, (len(idle), elapsed)
-    assert len(during) > 0.25 * len(idle), (len(during), len(idle), elapsed)
+    assert len(during) > 0.25 * len(idle), (len(during), len(idle), elapsed, runs)
