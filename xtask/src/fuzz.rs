@@ -16,10 +16,11 @@ use anyhow::{Context, Result, bail, ensure};
 use crate::Workspace;
 
 /// The targets, in the order they run.
-const TARGETS: [&str; 5] = [
+const TARGETS: [&str; 6] = [
     "configuration",
     "structured_configuration",
     "trace",
+    "movie",
     "episodes",
     "posterior_update",
 ];

@@ -7,6 +7,7 @@
 //! | [`configuration`] | bytes as a TOML configuration | an error is one line naming the file; a valid one lays out its jobs and resolved form |
 //! | [`structured_configuration`] | a configuration assembled from the real keys and odd values | as [`configuration`] |
 //! | [`trace`] | bytes as a `seek trace` file | no panic; a trace that loads writes back and loads again the same |
+//! | [`movie`] | bytes as a `.npy` movie for `kind = "replay"` | an error is one line; a movie holds no more values than its bytes; it writes back and reads again the same |
 //! | [`episodes`] | bytes as an `episodes.jsonl` | the good part is a prefix; records survive a round trip; a bad line is named within the file |
 //! | [`posterior_update`] | a small model with extreme rates, durations and counts | eq. (9) and the absence update keep the posterior finite, non-negative and summing to one, or refuse and leave it unchanged |
 //!
@@ -362,6 +363,53 @@ pub fn trace(bytes: &[u8]) {
         serde_json::to_value(&again).ok(),
         serde_json::to_value(&trace).ok()
     );
+}
+
+/// Threshold the `movie` harness reads movies at.
+const MOVIE_THRESHOLD: f64 = 0.5;
+
+/// Movies the `movie` harness writes back: larger ones are valid but only slow it down.
+const MAX_ROUND_TRIP_VALUES: usize = 1 << 16;
+
+/// Reads `bytes` as a `.npy` movie (what `kind = "replay"` reads), thresholded at 0.5.
+///
+/// # Panics
+/// When an error is not one line, a movie holds more values than its bytes could, or a
+/// movie written back as 0s and 1s does not read back the same.
+pub fn movie(bytes: &[u8]) {
+    match seek_runner::registry::decode_movie(bytes, MOVIE_THRESHOLD) {
+        Ok(movie) => {
+            let (w, h) = movie.size();
+            let values = movie.frames() * w * h;
+            // Every value takes four bytes or eight (float32 and float64 only), after a header.
+            assert!(
+                values * 4 <= bytes.len(),
+                "{values} values in {} bytes",
+                bytes.len()
+            );
+            if values > MAX_ROUND_TRIP_VALUES {
+                return;
+            }
+            let Ok(grid) = Grid::new(w, h) else {
+                return;
+            };
+            let frames: Vec<Vec<f32>> = (0..movie.frames())
+                .map(|k| {
+                    grid.cells()
+                        .map(|c| if movie.exceeds(k, c) { 1.0 } else { 0.0 })
+                        .collect()
+                })
+                .collect();
+            let written = seek_runner::registry::encode_movie(grid, &frames).expect("encodes");
+            let again = seek_runner::registry::decode_movie(&written, MOVIE_THRESHOLD)
+                .expect("a written movie reads back");
+            assert_eq!(again, movie);
+        }
+        Err(message) => {
+            assert!(!message.is_empty());
+            assert!(!message.contains('\n'), "one line: {message}");
+        }
+    }
 }
 
 /// Reads `bytes` as an `episodes.jsonl` (what `--resume` and `seek merge` read).

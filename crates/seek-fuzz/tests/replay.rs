@@ -6,13 +6,14 @@ use std::path::{Path, PathBuf};
 
 type Harness = fn(&[u8]);
 
-const TARGETS: [(&str, Harness); 5] = [
+const TARGETS: [(&str, Harness); 6] = [
     ("configuration", seek_fuzz::configuration),
     (
         "structured_configuration",
         seek_fuzz::structured_configuration,
     ),
     ("trace", seek_fuzz::trace),
+    ("movie", seek_fuzz::movie),
     ("episodes", seek_fuzz::episodes),
     ("posterior_update", seek_fuzz::posterior_update),
 ];

@@ -294,8 +294,9 @@ fn a_replay_of_a_recorded_puff_world_detects_what_the_puff_world_detects() {
     );
 }
 
-/// Bad movies: missing, not a `.npy`, of the wrong dtype, rank or size, truncated; each is
-/// an error naming `scenario.world.path`, and `seek run` exits non-zero writing nothing.
+/// Bad movies: missing, not a `.npy`, of the wrong dtype, rank or size, truncated, a shape
+/// far beyond the data, a NaN; each is an error naming `scenario.world.path`, and `seek run`
+/// exits non-zero writing nothing.
 #[test]
 fn bad_movies_are_refused_and_nothing_is_written() {
     let dir = tempfile::tempdir().unwrap();
@@ -338,6 +339,26 @@ fn bad_movies_are_refused_and_nothing_is_written() {
             "short.npy",
             npy("<f8", "(3, 41, 41)", &vec![0u8; 8 * cells]),
             "truncated",
+        ),
+        (
+            // 2^48 values claimed, four given: refused without allocating for the shape.
+            "huge.npy",
+            npy("<f4", "(65536, 65536, 65536)", &[0u8; 16]),
+            "truncated",
+        ),
+        (
+            "nan.npy",
+            npy(
+                "<f4",
+                "(1, 41, 41)",
+                &[0.0f32; 40]
+                    .into_iter()
+                    .chain([f32::NAN])
+                    .chain(std::iter::repeat_n(0.0, cells - 41))
+                    .flat_map(f32::to_le_bytes)
+                    .collect::<Vec<u8>>(),
+            ),
+            "NaN at frame 0",
         ),
     ];
     for (name, bytes, expected) in cases {

@@ -56,7 +56,7 @@ use seek_sim::World;
 
 pub use kinds::{Built, Kinds, Seg, TableError, from_table, type_name};
 pub(crate) use worlds::build_sensor;
-pub use worlds::{WorldContext, encode_movie, read_movie};
+pub use worlds::{WorldContext, decode_movie, encode_movie, read_movie};
 
 /// The four registries a configuration's names are looked up in.
 #[derive(Debug, Clone)]

@@ -237,8 +237,15 @@ pub(super) fn replay_world(
 /// truncated, as a message.
 pub fn read_movie(path: &Path, threshold: f64) -> Result<Movie, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot be read: {e}"))?;
-    let npy =
-        npyz::NpyFile::new(&bytes[..]).map_err(|e| format!("is not a NumPy .npy file: {e}"))?;
+    decode_movie(&bytes, threshold)
+}
+
+/// The movie held by `bytes`, the contents of a `.npy` file, as [`read_movie`] reads it.
+///
+/// # Errors
+/// As [`read_movie`], but for the file's absence.
+pub fn decode_movie(bytes: &[u8], threshold: f64) -> Result<Movie, String> {
+    let npy = npyz::NpyFile::new(bytes).map_err(|e| format!("is not a NumPy .npy file: {e}"))?;
     let shape: Vec<u64> = npy.shape().to_vec();
     let [t, h, w] = shape[..] else {
         return Err(format!(

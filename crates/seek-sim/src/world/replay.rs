@@ -51,8 +51,20 @@ impl Movie {
                 "must hold at least one frame of at least one cell",
             ));
         }
-        let len = frames * height * width;
-        let mut bits = vec![0u64; len.div_ceil(64)];
+        let len = frames
+            .checked_mul(height)
+            .and_then(|n| n.checked_mul(width))
+            .ok_or_else(|| {
+                ParamError::new(
+                    "path",
+                    format!("a movie of shape ({frames}, {height}, {width})"),
+                    "must hold fewer values than the address space",
+                )
+            })?;
+        // Words pushed as the values come, not allocated from the shape: a shape that asks
+        // for more values than `values` holds allocates no more than they fill.
+        let mut bits = Vec::new();
+        let mut word = 0u64;
         let mut n = 0;
         for v in values {
             if n == len {
@@ -67,9 +79,16 @@ impl Movie {
                 ));
             }
             if v > threshold {
-                bits[n / 64] |= 1 << (n % 64);
+                word |= 1 << (n % 64);
             }
             n += 1;
+            if n % 64 == 0 {
+                bits.push(word);
+                word = 0;
+            }
+        }
+        if n == len && n % 64 != 0 {
+            bits.push(word);
         }
         if n != len {
             return Err(ParamError::new(
@@ -256,6 +275,19 @@ mod tests {
     }
 
     #[test]
+    fn every_value_lands_on_its_own_bit_across_words() {
+        // 3 frames of 5 x 9 = 135 values, three words and a part: value n exceeds the
+        // threshold when n is a multiple of 7 or one less than a multiple of 64.
+        let above = |n: usize| n % 7 == 0 || n % 64 == 63;
+        let values = (0..135).map(|n| if above(n) { 1.0 } else { 0.0 });
+        let movie = Movie::new([3, 9, 5], values, 0.5).unwrap();
+        for n in 0..135 {
+            let (k, y, x) = (n / 45, (n % 45) / 5, n % 5);
+            assert_eq!(movie.exceeds(k, Cell::new(x, y)), above(n), "value {n}");
+        }
+    }
+
+    #[test]
     fn bad_movies_are_refused_with_the_key() {
         assert_eq!(
             Movie::new([2, 1, 2], [0.0; 3], 0.5).unwrap_err().key,
@@ -274,6 +306,13 @@ mod tests {
             "threshold"
         );
         assert_eq!(Movie::new([0, 1, 2], [], 0.5).unwrap_err().key, "path");
+        // A shape whose size passes the address space, and one of 2^48 values with three
+        // given: refused, the second without allocating for the shape (2^42 words, 32 TiB).
+        let huge = Movie::new([usize::MAX / 2, 3, 1], [0.0; 3], 0.5).unwrap_err();
+        assert!(huge.expected.contains("address space"), "{huge:?}");
+        let short = Movie::new([1 << 16, 1 << 16, 1 << 16], [0.0; 3], 0.5).unwrap_err();
+        assert_eq!(short.key, "path");
+        assert!(short.value.contains('3'), "{short:?}");
         let movie = Arc::new(Movie::new([1, 1, 1], [1.0], 0.5).unwrap());
         assert_eq!(
             ReplayWorld::new(Arc::clone(&movie), 0.0, None)
