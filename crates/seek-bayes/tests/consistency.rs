@@ -283,6 +283,7 @@ fn mirror_case(i: u64) -> MirrorCase {
                     lifetime,
                     diffusivity,
                     wind: [0.0, vy],
+                    wind_angle: 0.0,
                     sensor_size: rng.random_range(0.2..0.5),
                 });
             }

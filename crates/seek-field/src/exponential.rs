@@ -80,6 +80,10 @@ impl Field for Exponential {
     fn rate_at_offset(&self, dx: i64, dy: i64) -> Option<f64> {
         Some(self.rate_offset(dx, dy))
     }
+
+    fn is_linear_in_release_rate(&self) -> bool {
+        true
+    }
 }
 
 #[cfg(test)]

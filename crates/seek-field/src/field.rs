@@ -23,4 +23,11 @@ pub trait Field: Send + Sync + Debug {
     fn is_translation_invariant(&self) -> bool {
         self.rate_at_offset(0, 0).is_some()
     }
+
+    /// Whether the rate is proportional to a `release_rate` key of the field's table
+    /// (`R_q = q R_1`): an unknown release rate then scales one kernel rather than
+    /// tabulating the field once per level (SPEC section 13). `false` unless a field says so.
+    fn is_linear_in_release_rate(&self) -> bool {
+        false
+    }
 }

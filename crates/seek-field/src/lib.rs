@@ -57,7 +57,7 @@ pub use bessel::bessel_k0;
 pub use error::{Error, Result};
 pub use exponential::{Exponential, ExponentialParams};
 pub use field::Field;
-pub use plume::{Plume, PlumeParams};
+pub use plume::{Plume, PlumeParams, rotate};
 pub use poisson::{ln_factorial, poisson_log_pmf, poisson_tail_log};
 pub use sample::poisson_sample;
 pub use seek_core::ParamError;

@@ -26,9 +26,22 @@ pub struct PlumeParams {
     /// Mean wind `V = [vx, vy]` (cells per second).
     #[serde(default)]
     pub wind: [f64; 2],
+    /// A rotation of `wind` (radians, counter-clockwise; SPEC section 13): the plume's wind
+    /// is `wind` turned by this angle. Default 0, when it is not written out, so tables
+    /// resolved before the key existed read and write the same.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub wind_angle: f64,
     /// Sensor size `a` (cells).
     #[serde(default = "defaults::sensor_size")]
     pub sensor_size: f64,
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 mod defaults {
@@ -53,6 +66,7 @@ impl Default for PlumeParams {
             lifetime: defaults::lifetime(),
             diffusivity: defaults::diffusivity(),
             wind: [0.0, 0.0],
+            wind_angle: 0.0,
             sensor_size: defaults::sensor_size(),
         }
     }
@@ -70,6 +84,7 @@ impl PlumeParams {
             lifetime: lambda_over_dx * lambda_over_dx,
             diffusivity: 1.0,
             wind: [0.0, 0.0],
+            wind_angle: 0.0,
             sensor_size: 0.5,
         }
     }
@@ -94,6 +109,13 @@ impl PlumeParams {
             finite("wind", self.wind[0]).map_err(|e| e.at_index(0))?,
             finite("wind", self.wind[1]).map_err(|e| e.at_index(1))?,
         ];
+        let wind_angle = finite("wind_angle", self.wind_angle)?;
+        // Without a rotation the wind is used as given, so every old plume keeps its bits.
+        let wind = if wind_angle == 0.0 {
+            wind
+        } else {
+            rotate(wind, wind_angle)
+        };
         let sensor_size = positive("sensor_size", self.sensor_size)?;
         let speed2 = wind[0] * wind[0] + wind[1] * wind[1];
         let gamma =
@@ -115,6 +137,13 @@ impl PlumeParams {
             drift: [wind[0] / (2.0 * diffusivity), wind[1] / (2.0 * diffusivity)],
         })
     }
+}
+
+/// `v` turned counter-clockwise by `angle` radians.
+#[must_use]
+pub fn rotate(v: [f64; 2], angle: f64) -> [f64; 2] {
+    let (sin, cos) = (math::sin(angle), math::cos(angle));
+    [v[0] * cos - v[1] * sin, v[0] * sin + v[1] * cos]
 }
 
 /// The turbulent-plume field, eq. (16):
@@ -167,6 +196,10 @@ impl Field for Plume {
 
     fn rate_at_offset(&self, dx: i64, dy: i64) -> Option<f64> {
         Some(self.rate_offset(dx, dy))
+    }
+
+    fn is_linear_in_release_rate(&self) -> bool {
+        true
     }
 }
 
@@ -225,6 +258,53 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn wind_angle_turns_the_wind_counter_clockwise() {
+        let turned = PlumeParams {
+            wind: [0.0, 1.0],
+            wind_angle: std::f64::consts::FRAC_PI_2,
+            ..PlumeParams::default()
+        }
+        .validate()
+        .unwrap();
+        let west = PlumeParams::default()
+            .with_wind([-1.0, 0.0])
+            .validate()
+            .unwrap();
+        let theta = Cell::new(20, 20);
+        for x in [Cell::new(10, 20), Cell::new(30, 20), Cell::new(17, 24)] {
+            let (a, b) = (turned.rate(theta, x), west.rate(theta, x));
+            assert!((a - b).abs() <= 1e-12 * b, "{x}: {a} vs {b}");
+        }
+        assert!(
+            turned.rate(theta, Cell::new(10, 20)) > 1e3 * turned.rate(theta, Cell::new(30, 20))
+        );
+        // Zero is the key's absence: same bits, and not written out.
+        let plain = PlumeParams::default().with_wind([0.3, 1.0]);
+        assert_eq!(
+            plain.validate().unwrap().rate(theta, x_of(3, 5)),
+            PlumeParams {
+                wind_angle: 0.0,
+                ..plain
+            }
+            .validate()
+            .unwrap()
+            .rate(theta, x_of(3, 5))
+        );
+        assert!(!toml::to_string(&plain).unwrap().contains("wind_angle"));
+        let e = PlumeParams {
+            wind_angle: f64::NAN,
+            ..plain
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(e.to_string(), "wind_angle must be finite, got NaN");
+    }
+
+    fn x_of(x: usize, y: usize) -> Cell {
+        Cell::new(x, y)
     }
 
     #[test]

@@ -478,6 +478,7 @@ fn run_posterior(u: &mut Unstructured<'_>) -> arbitrary::Result<()> {
                 f64::from(u.int_in_range(-3..=3i8)?),
                 f64::from(u.int_in_range(-3..=3i8)?),
             ],
+            wind_angle: 0.0,
             sensor_size: 1.0,
         };
         match p.validate() {

@@ -332,6 +332,7 @@ mod tests {
             diffusivity: 2.0,
             lifetime: 200.0,
             wind: [0.0, 1.0],
+            wind_angle: 0.0,
             sensor_size: 1.0,
         };
         let mu = mean_hits(grid, source, truth, 5.0).unwrap();

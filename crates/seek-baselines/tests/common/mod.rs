@@ -68,6 +68,7 @@ pub fn windy_plume() -> Arc<dyn Field> {
             lifetime: 400.0,
             diffusivity: 1.0,
             wind: [0.3, -0.2],
+            wind_angle: 0.0,
             sensor_size: 1.0,
         }
         .validate()

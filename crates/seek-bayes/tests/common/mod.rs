@@ -44,6 +44,7 @@ pub fn plume() -> impl Strategy<Value = PlumeParams> {
                     lifetime,
                     diffusivity,
                     wind: [vx, vy],
+                    wind_angle: 0.0,
                     sensor_size: sensor_size.min(0.5 * gamma),
                 }
             },
