@@ -63,6 +63,9 @@ pub enum Error {
     /// A prior that is not a distribution over the grid.
     #[error("prior {0}")]
     Prior(String),
+    /// A source-term model that cannot be built (SPEC section 13).
+    #[error("source-term model: {0}")]
+    SourceTerms(String),
     /// An operation that needs a translation-invariant field.
     #[error("the field is not translation invariant")]
     NotTranslationInvariant,

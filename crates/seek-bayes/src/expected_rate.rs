@@ -9,7 +9,7 @@ use crate::posterior::Posterior;
 use crate::{Error, Result};
 
 /// Below this many cells the direct sum beats the FFT.
-const FFT_MIN_CELLS: usize = 256;
+pub(crate) const FFT_MIN_CELLS: usize = 256;
 
 impl Posterior {
     /// `T(at) = sum_theta pi(theta) R_theta(at)` for one cell.

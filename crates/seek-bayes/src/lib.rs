@@ -57,12 +57,14 @@ mod kernels;
 mod map;
 mod model;
 mod posterior;
+mod source_terms;
 mod table;
 
 pub use error::{Error, Result, check_same_grid};
 pub use map::GridMap;
 pub use model::{MAX_MEAN_COUNT, OUTCOME_TAIL, ObservationModel};
 pub use posterior::Posterior;
+pub use source_terms::{Axis, JointPosterior, MAX_LEVELS, SourceTermModel, TABLE_BUDGET};
 pub use table::{GridRows, OffsetTable};
 
 /// Not part of the public API and not covered by the version policy: the SIMD engine that

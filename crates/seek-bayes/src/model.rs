@@ -93,6 +93,83 @@ impl ObservationModel {
             }
             (None, max)
         };
+        Self::from_kernel(grid, field, sensor, kernel, max_rate, MAX_CACHED_OUTCOMES)
+    }
+
+    /// The model of the same grid and sensor for `field`, whose rates are this model's
+    /// multiplied by `scale`: for a translation-invariant field linear in its release rate,
+    /// `R_q = q R_1`, without evaluating the field again (the levels of an unknown release
+    /// rate, SPEC section 13). `field` must be that scaled field; it is kept for what reads
+    /// the field itself, the kernel is this one scaled. At most `cached_outcomes` outcomes
+    /// get likelihood tables (many models share a memory budget).
+    ///
+    /// # Errors
+    /// [`Error::NotTranslationInvariant`] for a model without a kernel;
+    /// [`Error::InvalidRate`] for a `scale` that is negative, NaN or infinite;
+    /// [`Error::MeanCountTooLarge`] as [`ObservationModel::new`].
+    pub fn with_scaled_kernel(
+        &self,
+        field: Arc<dyn Field>,
+        scale: f64,
+        cached_outcomes: u32,
+    ) -> Result<Self> {
+        let base = self.kernel.as_ref().ok_or(Error::NotTranslationInvariant)?;
+        if !(scale.is_finite() && scale >= 0.0) {
+            let origin = Cell::new(self.grid.width() - 1, self.grid.height() - 1);
+            return Err(Error::InvalidRate {
+                source_cell: origin,
+                at: origin,
+                value: scale,
+            });
+        }
+        let kernel = OffsetTable::from_fn(self.grid, |dx, dy| scale * base.get(dx, dy));
+        let max_rate = kernel.max();
+        Self::from_kernel(
+            self.grid,
+            field,
+            Arc::clone(&self.sensor),
+            Some(kernel),
+            max_rate,
+            cached_outcomes,
+        )
+    }
+
+    /// [`ObservationModel::new`] with at most `cached_outcomes` likelihood tables per kind.
+    ///
+    /// # Errors
+    /// As [`ObservationModel::new`].
+    pub fn with_cache_limit(
+        grid: Grid,
+        field: Arc<dyn Field>,
+        sensor: Arc<dyn Sensor>,
+        cached_outcomes: u32,
+    ) -> Result<Self> {
+        let mut model = Self::new(grid, field, sensor)?;
+        let cached = if model.kernel.is_some() {
+            model.outcomes.min(cached_outcomes) as usize
+        } else {
+            0
+        };
+        for tables in [
+            &mut model.likelihood_tables,
+            &mut model.log_likelihood_tables,
+            &mut model.entropy_term_tables,
+            &mut model.distance_term_tables,
+        ] {
+            tables.truncate(cached);
+        }
+        Ok(model)
+    }
+
+    /// The model from its parts, once the kernel (if any) is known to be valid.
+    fn from_kernel(
+        grid: Grid,
+        field: Arc<dyn Field>,
+        sensor: Arc<dyn Sensor>,
+        kernel: Option<OffsetTable>,
+        max_rate: f64,
+        cached_outcomes: u32,
+    ) -> Result<Self> {
         let mean = max_rate * sensor.dt();
         if sensor.categories().is_none() && !(mean <= MAX_MEAN_COUNT) {
             return Err(Error::MeanCountTooLarge {
@@ -102,7 +179,7 @@ impl ObservationModel {
         }
         let outcomes = sensor.outcome_count(max_rate, OUTCOME_TAIL).max(1);
         let cached = if kernel.is_some() {
-            outcomes.min(MAX_CACHED_OUTCOMES) as usize
+            outcomes.min(cached_outcomes) as usize
         } else {
             0
         };

@@ -18,8 +18,8 @@ const MIN_LINEAR_EVIDENCE: f64 = 1e-280;
 /// Whether `likelihood` can never send eq. (9) to the log-space path, so that the prior
 /// need not be kept: the evidence `sum pi l` is at least `min l` (the posterior sums to
 /// one), and a tabulated likelihood knows its smallest entry.
-fn cannot_underflow(likelihood: &GridRows<'_>) -> bool {
-    matches!(likelihood, GridRows::Window { table, .. } if table.min() >= 2.0 * MIN_LINEAR_EVIDENCE)
+pub(crate) fn cannot_underflow(likelihood: &GridRows<'_>, mass: f64) -> bool {
+    matches!(likelihood, GridRows::Window { table, .. } if table.min() * mass >= 2.0 * MIN_LINEAR_EVIDENCE)
 }
 
 /// The posterior distribution `pi_k(theta)` of the source cell: `W x H` probabilities,
@@ -197,7 +197,7 @@ impl Posterior {
         self.grid.check(at)?;
         model.check_outcome(z)?;
         let likelihood = model.likelihoods(z, at);
-        if cannot_underflow(&likelihood) {
+        if cannot_underflow(&likelihood, 1.0) {
             return Ok(self.update_in_place(Engine::widest(), &likelihood));
         }
         if let Some(log_evidence) = self.update_via_scratch(&likelihood) {
@@ -261,6 +261,30 @@ impl Posterior {
             s: 1.0 / evidence,
         });
         math::ln(evidence)
+    }
+
+    /// The first pass of [`Posterior::update_in_place`] alone: the product `pi l` formed
+    /// over the prior and summed, left unnormalised (the source-term belief scales it later,
+    /// in the pass that also forms its marginal). Returns the evidence.
+    pub(crate) fn mul_assign(&mut self, engine: Engine, likelihood: &GridRows<'_>) -> f64 {
+        let evidence = engine.run(MulAssignRows {
+            probs: &mut self.probs,
+            width: self.grid.width(),
+            likelihood,
+        });
+        debug_assert!(evidence.is_finite() && evidence > MIN_LINEAR_EVIDENCE);
+        evidence
+    }
+
+    /// The probabilities in grid index order.
+    pub(crate) fn probs(&self) -> &[f64] {
+        &self.probs
+    }
+
+    /// The probabilities, to be changed by code of this crate that keeps them a
+    /// distribution.
+    pub(crate) fn probs_mut(&mut self) -> &mut [f64] {
+        &mut self.probs
     }
 
     /// Eq. (9) through the scratch space: one pass writes the unnormalised product there and
@@ -527,7 +551,7 @@ mod tests {
         let mut slow = fast.clone();
         for (k, &(at, z)) in measurements.iter().enumerate() {
             let likelihood = model.likelihoods(z, at);
-            assert!(cannot_underflow(&likelihood), "z = {z}");
+            assert!(cannot_underflow(&likelihood, 1.0), "z = {z}");
             let a = fast.update_in_place(Engine::widest(), &likelihood);
             let b = portable.update_in_place(Engine::portable(), &likelihood);
             let d = four.update_in_place(Engine::new(), &likelihood);
