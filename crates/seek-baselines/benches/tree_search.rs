@@ -77,6 +77,7 @@ fn decision(c: &mut Criterion) {
                 budget_left: None,
                 steps_taken: 5,
                 measurements_taken: 6,
+                source_terms: None,
             };
             let mut rng = Pcg64Mcg::seed_from_u64(1);
             policy.plan(&state, &mut rng).unwrap();

@@ -61,7 +61,7 @@ impl Policy for ExpectedRate {
         best_step(state, self.tie_tolerance, 0.0, |cells| {
             cells
                 .iter()
-                .map(|&c| Ok(-state.posterior.expected_rate(state.model, c)?))
+                .map(|&c| Ok(-state.expected_rate(c)?))
                 .collect()
         })
     }

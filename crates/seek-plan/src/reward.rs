@@ -308,10 +308,8 @@ impl RewardTerm for TerminalReward {
         if self.lambda == 0.0 {
             return Ok(());
         }
-        let t = decision
-            .state
-            .posterior
-            .expected_rate_map(decision.state.model)?;
+        // With unknown source parameters, the expectation over them too (SPEC section 13).
+        let t = decision.state.expected_rate_map()?;
         tables.add_terminal(|cell| self.lambda * t.get(cell));
         Ok(())
     }

@@ -41,7 +41,7 @@ mod state;
 
 pub use error::{Error, Result};
 pub use plan::{Plan, PlanInfo};
-pub use state::{Costs, SearchState};
+pub use state::{Costs, SearchState, SourceTerms};
 
 use std::fmt::Debug;
 

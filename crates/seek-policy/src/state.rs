@@ -1,6 +1,8 @@
 //! What a robot knows when it decides.
 
-use seek_bayes::{ObservationModel, Posterior, check_same_grid};
+use seek_bayes::{
+    GridMap, JointPosterior, ObservationModel, Posterior, SourceTermModel, check_same_grid,
+};
 use seek_core::{Cell, Motion, VisitCounts};
 
 use crate::Result;
@@ -82,6 +84,20 @@ pub struct SearchState<'a> {
     pub steps_taken: usize,
     /// Measurements taken so far.
     pub measurements_taken: usize,
+    /// The belief over the source's cell and its unknown parameters (SPEC section 13), when
+    /// the release rate or the wind direction is estimated too; `None` when they are known.
+    /// Then `posterior` is its location marginal and `model` the model of its planning
+    /// level ([`JointPosterior::planning_level`]).
+    pub source_terms: Option<SourceTerms<'a>>,
+}
+
+/// The belief over the unknown source parameters with its models.
+#[derive(Debug, Clone, Copy)]
+pub struct SourceTerms<'a> {
+    /// The model of every level.
+    pub model: &'a SourceTermModel,
+    /// The belief over cells and levels.
+    pub belief: &'a JointPosterior,
 }
 
 impl<'a> SearchState<'a> {
@@ -110,6 +126,7 @@ impl<'a> SearchState<'a> {
             budget_left: None,
             steps_taken: 0,
             measurements_taken: 0,
+            source_terms: None,
         };
         state.check()?;
         Ok(state)
@@ -143,6 +160,14 @@ impl<'a> SearchState<'a> {
         self
     }
 
+    /// With a belief over unknown source parameters (`posterior` should be its location
+    /// marginal).
+    #[must_use]
+    pub fn with_source_terms(mut self, source_terms: Option<SourceTerms<'a>>) -> Self {
+        self.source_terms = source_terms;
+        self
+    }
+
     /// With the measurements taken so far.
     #[must_use]
     pub fn with_measurements_taken(mut self, measurements: usize) -> Self {
@@ -166,6 +191,27 @@ impl<'a> SearchState<'a> {
 }
 
 impl SearchState<'_> {
+    /// The expected-rate map `T(x) = sum_theta pi(theta) R_theta(x)` over the posterior with
+    /// the model. With unknown source parameters that is the location marginal with the
+    /// planning level's model, not the full expectation over cells and levels
+    /// ([`JointPosterior::expected_rate_map`]): averaged over wind directions, the plumes of
+    /// different directions blur `T` and BLMPC lingers between them (SPEC section 13's
+    /// departure, measured in `docs/source-terms.md`).
+    ///
+    /// # Errors
+    /// A model of another grid.
+    pub fn expected_rate_map(&self) -> seek_bayes::Result<GridMap> {
+        self.posterior.expected_rate_map(self.model)
+    }
+
+    /// `T(at)` for one cell, as [`SearchState::expected_rate_map`].
+    ///
+    /// # Errors
+    /// A cell outside the grid.
+    pub fn expected_rate(&self, at: Cell) -> seek_bayes::Result<f64> {
+        self.posterior.expected_rate(self.model, at)
+    }
+
     /// The cells one step reaches from the robot's, in the tie-breaking order of
     /// [`Motion::moves`].
     pub fn successors(&self) -> impl Iterator<Item = Cell> + '_ {
