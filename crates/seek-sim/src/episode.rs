@@ -10,14 +10,14 @@ use rand::{Rng, RngExt};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use seek_bayes::{ObservationModel, Posterior};
+use seek_bayes::{JointPosterior, ObservationModel, Posterior, SourceTermModel};
 use seek_core::{Cell, VisitCounts};
-use seek_policy::{Plan, Policy, SearchState};
+use seek_policy::{Plan, Policy, SearchState, SourceTerms};
 
 use crate::initial::positive_first_hit_distribution;
 use crate::scenario::{InitialMeasurement, Scenario};
 use crate::seeds::EpisodeSeeds;
-use crate::world::{Picture, WorldRun};
+use crate::world::{Picture, SourceValues, WorldRun};
 use crate::{Error, Result};
 
 /// The metrics of one episode (SPEC section 7; the names are fixed).
@@ -48,6 +48,30 @@ pub struct EpisodeResult {
     /// Plans the policy returned with `proven_optimal = Some(false)`: a search cut short by a
     /// node limit (BLMPC's solver); 0 for policies that do not search.
     pub unproven_plans: usize,
+    /// The posterior mean of the release rate at the end, where it is estimated (SPEC
+    /// section 13).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub release_rate_mean: Option<f64>,
+    /// The posterior mean of the wind angle at the end (radians), where it is estimated.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind_angle_mean: Option<f64>,
+    /// The world's release rate, where it is estimated and the world has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub release_rate_true: Option<f64>,
+    /// The world's wind angle, where it is estimated and the world has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind_angle_true: Option<f64>,
+    /// Whether the episode ended because the belief was contradicted ([`Status::Contradicted`]).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub contradicted: bool,
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// Watches an episode as it unfolds (traces, plots, progress); every hook is optional.
@@ -63,6 +87,9 @@ pub trait Observer {
     /// A visit to `cell` did not find the source, and the search-theory update took its
     /// probability from `prior` to `posterior.prob(cell)`.
     fn on_absence(&mut self, _cell: Cell, _prior: f64, _posterior: &Posterior) {}
+    /// With unknown source parameters (SPEC section 13): the belief over cells and levels
+    /// after the measurement just reported to [`Observer::on_measurement`].
+    fn on_source_terms(&mut self, _time: f64, _model: &SourceTermModel, _belief: &JointPosterior) {}
 }
 
 /// The observer that watches nothing.
@@ -108,6 +135,10 @@ pub enum Status {
     Found,
     /// `max_time` or the step cap was reached first, or no step fitted the time left.
     OutOfTime,
+    /// The robot searched a cell its belief was certain held the source and did not find it
+    /// there: a model so wrong that every other cell's probability underflowed (possible
+    /// only when the world is not the model). The episode ends, not found.
+    Contradicted,
 }
 
 /// One episode in progress: the robot's belief, cell, visits and clock, and the world's
@@ -151,6 +182,9 @@ pub struct Episode {
     start: Cell,
     source: Cell,
     posterior: Posterior,
+    /// The belief over cells and parameter levels, with unknown source parameters;
+    /// `posterior` is then its location marginal.
+    joint: Option<JointPosterior>,
     visits: VisitCounts,
     robot: Cell,
     steps: usize,
@@ -194,7 +228,14 @@ impl Episode {
         // Placement and the first measurement. The start is a visit that did not find the
         // source: the prior excludes it, and no source is ever placed there.
         let (start, placed) = scenario.place(&mut world);
-        let posterior = Posterior::uniform_except(grid, &[start])?;
+        let joint = match &scenario.source_terms {
+            Some(st) => Some(JointPosterior::uniform_except(st, &[start])?),
+            None => None,
+        };
+        let posterior = match &joint {
+            Some(j) => j.marginal().clone(),
+            None => Posterior::uniform_except(grid, &[start])?,
+        };
         let dt = scenario.costs.measurement_time;
         let (source, first, truth) = match placed {
             Some(source) => {
@@ -236,6 +277,7 @@ impl Episode {
             start,
             source,
             posterior,
+            joint,
             visits,
             robot: start,
             steps: 0,
@@ -265,6 +307,7 @@ impl Episode {
         search_state(
             &self.scenario,
             &self.posterior,
+            self.joint.as_ref(),
             &self.visits,
             self.robot,
             self.elapsed,
@@ -276,6 +319,13 @@ impl Episode {
     #[must_use]
     pub fn posterior(&self) -> &Posterior {
         &self.posterior
+    }
+
+    /// The belief over cells and levels of the unknown source parameters (SPEC section 13);
+    /// `None` when they are known.
+    #[must_use]
+    pub fn source_terms(&self) -> Option<&JointPosterior> {
+        self.joint.as_ref()
     }
 
     /// The robot's cell.
@@ -350,6 +400,42 @@ impl Episode {
             start: self.start,
             source: self.source,
             unproven_plans: self.unproven_plans,
+            ..self.source_term_results()
+        }
+    }
+
+    /// The estimated and true source parameters of [`EpisodeResult`] (all `None` when they
+    /// are known).
+    fn source_term_results(&self) -> EpisodeResult {
+        let (mut release_rate_mean, mut wind_angle_mean) = (None, None);
+        let (mut release_rate_true, mut wind_angle_true) = (None, None);
+        if let (Some(joint), Some(model)) = (&self.joint, &self.scenario.source_terms) {
+            let truth: SourceValues = self.world.source_values();
+            if model.release_rate().is_unknown() {
+                release_rate_mean = Some(joint.release_rate_mean(model));
+                release_rate_true = truth.release_rate;
+            }
+            if model.wind_angle().is_unknown() {
+                wind_angle_mean = Some(joint.wind_angle_mean(model));
+                wind_angle_true = truth.wind_angle;
+            }
+        }
+        EpisodeResult {
+            trajectory_length: 0,
+            moves: 0,
+            measurements: 0,
+            search_time: 0.0,
+            found: false,
+            final_entropy: 0.0,
+            wall_us: 0,
+            start: self.start,
+            source: self.source,
+            unproven_plans: 0,
+            contradicted: self.status == Status::Contradicted,
+            release_rate_mean,
+            wind_angle_mean,
+            release_rate_true,
+            wind_angle_true,
         }
     }
 
@@ -367,6 +453,7 @@ impl Episode {
         let state = search_state(
             &self.scenario,
             &self.posterior,
+            self.joint.as_ref(),
             &self.visits,
             self.robot,
             self.elapsed,
@@ -429,7 +516,22 @@ impl Episode {
                 return Ok(());
             }
             let prior = self.posterior.prob(next);
-            self.posterior.observe_absence(next, detection)?;
+            let absence = match (&mut self.joint, &self.scenario.source_terms) {
+                (Some(joint), Some(_)) => joint.observe_absence(next, detection).map(|()| {
+                    self.posterior.clone_from(joint.marginal());
+                }),
+                _ => self.posterior.observe_absence(next, detection),
+            };
+            match absence {
+                Ok(()) => {}
+                Err(seek_bayes::Error::Contradiction { .. })
+                    if !self.scenario.world.is_model_itself() =>
+                {
+                    self.status = Status::Contradicted;
+                    return Ok(());
+                }
+                Err(e) => return Err(e.into()),
+            }
             observer.on_absence(next, prior, &self.posterior);
             if self.elapsed >= max_time || self.steps >= max_steps {
                 self.status = Status::OutOfTime;
@@ -450,13 +552,24 @@ impl Episode {
     fn measure(&mut self, z: u32, observer: &mut dyn Observer) -> Result<()> {
         self.measurements += 1;
         self.elapsed += self.scenario.costs.measurement_time;
-        self.posterior.update_tempered(
-            self.scenario.model.as_ref(),
-            self.robot,
-            z,
-            self.scenario.temper,
-        )?;
+        match (&mut self.joint, &self.scenario.source_terms) {
+            (Some(joint), Some(model)) => {
+                joint.update_tempered(model, self.robot, z, self.scenario.temper)?;
+                self.posterior.clone_from(joint.marginal());
+            }
+            _ => {
+                self.posterior.update_tempered(
+                    self.scenario.model.as_ref(),
+                    self.robot,
+                    z,
+                    self.scenario.temper,
+                )?;
+            }
+        }
         observer.on_measurement(self.elapsed, self.robot, z, &self.posterior);
+        if let (Some(joint), Some(model)) = (&self.joint, &self.scenario.source_terms) {
+            observer.on_source_terms(self.elapsed, model, joint);
+        }
         if self.elapsed >= self.scenario.max_time {
             self.status = Status::OutOfTime;
         }
@@ -469,13 +582,27 @@ impl Episode {
 fn search_state<'a>(
     scenario: &'a Scenario,
     posterior: &'a Posterior,
+    joint: Option<&'a JointPosterior>,
     visits: &'a VisitCounts,
     robot: Cell,
     elapsed: f64,
     (steps, measurements): (usize, usize),
 ) -> SearchState<'a> {
+    // With unknown source parameters, policies plan on the location marginal with the model
+    // of the planning level (SPEC section 13).
+    let source_terms = match (joint, &scenario.source_terms) {
+        (Some(belief), Some(model)) => Some(SourceTerms {
+            model: model.as_ref(),
+            belief,
+        }),
+        _ => None,
+    };
+    let model = match source_terms {
+        Some(st) => st.model.level(st.belief.planning_level(st.model)),
+        None => scenario.model.as_ref(),
+    };
     SearchState {
-        model: scenario.model.as_ref(),
+        model,
         motion: scenario.motion,
         posterior,
         robot,
@@ -485,6 +612,7 @@ fn search_state<'a>(
         budget_left: Some(scenario.max_time - elapsed),
         steps_taken: steps,
         measurements_taken: measurements,
+        source_terms,
     }
 }
 

@@ -76,8 +76,11 @@ pub use frame::CompactPosterior;
 pub use initial::positive_first_hit_distribution;
 pub use scenario::{InitialMeasurement, Placement, Scenario, ScenarioBuilder, SourcePlacement};
 pub use seeds::{EpisodeSeeds, stream_seed};
-pub use trace::{Trace, TraceEvent, TraceRecorder};
-pub use world::{ModelWorld, Movie, Picture, PuffParams, PuffWorld, ReplayWorld, World, WorldRun};
+pub use trace::{ParameterPosterior, Trace, TraceEvent, TraceRecorder};
+pub use world::{
+    FieldAt, ModelWorld, Movie, ParameterPrior, Picture, PriorWorld, PuffParams, PuffWorld,
+    ReplayWorld, SourceValues, World, WorldRun,
+};
 
 // The README's example runs with the doc tests, so the registry page cannot drift.
 #[cfg(doctest)]

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use rand::{Rng, RngExt};
-use seek_bayes::ObservationModel;
+use seek_bayes::{ObservationModel, SourceTermModel};
 use seek_core::{Cell, Motion, ParamError};
 use seek_policy::Costs;
 
@@ -47,6 +47,7 @@ pub enum InitialMeasurement {
 #[derive(Debug, Clone)]
 pub struct ScenarioBuilder {
     model: Arc<ObservationModel>,
+    source_terms: Option<Arc<SourceTermModel>>,
     world: Option<Arc<dyn World>>,
     temper: f64,
     motion: Motion,
@@ -64,6 +65,7 @@ pub struct ScenarioBuilder {
 #[derive(Debug, Clone)]
 pub struct Scenario {
     pub(crate) model: Arc<ObservationModel>,
+    pub(crate) source_terms: Option<Arc<SourceTermModel>>,
     pub(crate) world: Arc<dyn World>,
     pub(crate) temper: f64,
     pub(crate) motion: Motion,
@@ -94,6 +96,7 @@ impl Scenario {
     pub fn new(model: Arc<ObservationModel>, motion: Motion) -> ScenarioBuilder {
         ScenarioBuilder {
             model,
+            source_terms: None,
             world: None,
             temper: 1.0,
             motion,
@@ -112,6 +115,13 @@ impl Scenario {
     #[must_use]
     pub fn model(&self) -> &Arc<ObservationModel> {
         &self.model
+    }
+
+    /// The models of the levels of the unknown source parameters, when the robot estimates
+    /// them (SPEC section 13).
+    #[must_use]
+    pub fn source_terms(&self) -> Option<&Arc<SourceTermModel>> {
+        self.source_terms.as_ref()
     }
 
     /// The world the measurements come from: the model itself unless
@@ -210,6 +220,15 @@ impl ScenarioBuilder {
     #[must_use]
     pub fn with_world(mut self, world: Arc<dyn World>) -> Self {
         self.world = Some(world);
+        self
+    }
+
+    /// Unknown source parameters (SPEC section 13): the robot's belief is over the grid
+    /// times these levels, and the scenario's model should be one of them (the one a
+    /// policy plans with before any measurement).
+    #[must_use]
+    pub fn with_source_terms(mut self, source_terms: Arc<SourceTermModel>) -> Self {
+        self.source_terms = Some(source_terms);
         self
     }
 
@@ -349,6 +368,30 @@ impl ScenarioBuilder {
         if !(self.temper > 0.0 && self.temper <= 1.0) {
             return Err(parameter("temper", self.temper, "must be in (0, 1]"));
         }
+        if let Some(st) = &self.source_terms {
+            if st.grid() != grid {
+                return Err(parameter(
+                    "field",
+                    format!(
+                        "levels on a {} x {} grid",
+                        st.grid().width(),
+                        st.grid().height()
+                    ),
+                    format!(
+                        "must be on the model's grid, {} x {}",
+                        grid.width(),
+                        grid.height()
+                    ),
+                ));
+            }
+            if self.source == SourcePlacement::Posterior {
+                return Err(parameter(
+                    "source",
+                    "\"posterior\"",
+                    "draws the source from the robot's belief, which cannot hold a release rate or wind angle drawn apart from it: place the source (a cell or \"uniform\") when a field key has a prior",
+                ));
+            }
+        }
         let world = match self.world {
             Some(world) => {
                 if let Some(g) = world.grid() {
@@ -385,6 +428,7 @@ impl ScenarioBuilder {
             None => Arc::new(ModelWorld::itself(Arc::clone(&self.model))) as Arc<dyn World>,
         };
         let scenario = Scenario {
+            source_terms: self.source_terms,
             world,
             temper: self.temper,
             costs: Costs {

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use seek_bayes::Posterior;
+use seek_bayes::{JointPosterior, Posterior, SourceTermModel};
 use seek_core::Cell;
 use seek_policy::Plan;
 
@@ -63,6 +63,19 @@ pub enum TraceEvent {
         /// The probabilities.
         posterior: CompactPosterior,
     },
+    /// With unknown source parameters (SPEC section 13), the parameters' posterior after a
+    /// measurement (it follows that measurement's event): the marginal of each estimated
+    /// parameter over its levels, and its mean.
+    SourceTerms {
+        /// Simulated time of the measurement, seconds.
+        time: f64,
+        /// The release rate's levels, its posterior over them and its mean, if estimated.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        release_rate: Option<ParameterPosterior>,
+        /// The wind angle's levels (radians), its posterior and its mean, if estimated.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        wind_angle: Option<ParameterPosterior>,
+    },
     /// A visit that did not find the source: the search-theory update was applied at
     /// `cell` (it follows the visit's `step`).
     Absence {
@@ -73,6 +86,17 @@ pub enum TraceEvent {
         /// Its probability after (0 when detection is certain).
         posterior: f64,
     },
+}
+
+/// One estimated parameter's posterior over its levels.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParameterPosterior {
+    /// The levels.
+    pub levels: Vec<f64>,
+    /// The posterior probability of each level.
+    pub probs: Vec<f64>,
+    /// The posterior mean.
+    pub mean: f64,
 }
 
 /// The record of one episode.
@@ -190,6 +214,29 @@ impl Observer for TraceRecorder {
         self.trace
             .events
             .push(TraceEvent::Step { time, cell, found });
+    }
+
+    fn on_source_terms(&mut self, time: f64, model: &SourceTermModel, belief: &JointPosterior) {
+        let of = |axis: &seek_bayes::Axis, probs: Vec<f64>, mean: f64| {
+            axis.is_unknown().then(|| ParameterPosterior {
+                levels: axis.values.clone(),
+                probs,
+                mean,
+            })
+        };
+        self.trace.events.push(TraceEvent::SourceTerms {
+            time,
+            release_rate: of(
+                model.release_rate(),
+                belief.release_rate_marginal(model),
+                belief.release_rate_mean(model),
+            ),
+            wind_angle: of(
+                model.wind_angle(),
+                belief.wind_angle_marginal(model),
+                belief.wind_angle_mean(model),
+            ),
+        });
     }
 
     fn on_absence(&mut self, cell: Cell, prior: f64, posterior: &Posterior) {

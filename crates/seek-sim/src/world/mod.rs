@@ -18,7 +18,9 @@
 //! | [`ModelWorld`] | a draw of a sensor at a field's rate (the model, or the model with keys changed) |
 //! | [`PuffWorld`] | distinct puffs whose disc covered `x`'s centre at some substep of the window |
 //! | [`ReplayWorld`] | frames of a recorded movie in the window whose value at `x` exceeds a threshold |
+//! | [`PriorWorld`] | a draw of a sensor at the rate of a field whose release rate and wind angle each episode drew from the robot's priors (SPEC section 13) |
 
+mod prior;
 mod puff;
 mod replay;
 
@@ -31,6 +33,7 @@ use rand_chacha::ChaCha8Rng;
 use seek_bayes::ObservationModel;
 use seek_core::{Cell, Grid};
 
+pub use prior::{FieldAt, ParameterPrior, PriorWorld};
 pub use puff::{Puff, PuffParams, PuffRun, PuffWorld};
 pub use replay::{Movie, ReplayWorld};
 
@@ -69,6 +72,12 @@ pub trait WorldRun: Send + Sync + Debug {
     /// A copy of the run in its present state.
     fn clone_run(&self) -> Box<dyn WorldRun>;
 
+    /// The source parameters this episode's world has, where it knows them: what the
+    /// estimated release rate and wind angle are compared with (SPEC section 13).
+    fn source_values(&self) -> SourceValues {
+        SourceValues::default()
+    }
+
     /// What a plot draws under the trajectory at `time` (at or after the run's clock): the
     /// puffs as discs, or a frame of a movie as cells; `None` for a world with nothing to
     /// draw (the model's plume is drawn from the model).
@@ -102,6 +111,15 @@ pub enum Picture {
     Cells(Vec<f32>),
 }
 
+/// The true release rate and wind angle of an episode's world, each where the world knows it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SourceValues {
+    /// The release rate.
+    pub release_rate: Option<f64>,
+    /// The wind angle (radians, a rotation of `wind`).
+    pub wind_angle: Option<f64>,
+}
+
 /// A world that draws measurements from an observation model: the robot's own (the default,
 /// when the configuration has no world), or one with some field or sensor keys changed
 /// (`[scenario.world] kind = "model"`, a mismatch).
@@ -109,6 +127,7 @@ pub enum Picture {
 pub struct ModelWorld {
     model: Arc<ObservationModel>,
     itself: bool,
+    truth: SourceValues,
 }
 
 impl ModelWorld {
@@ -118,6 +137,7 @@ impl ModelWorld {
         Self {
             model,
             itself: true,
+            truth: SourceValues::default(),
         }
     }
 
@@ -128,7 +148,16 @@ impl ModelWorld {
         Self {
             model,
             itself: false,
+            truth: SourceValues::default(),
         }
+    }
+
+    /// With the source parameters its field has, for the outputs of an episode that
+    /// estimates them.
+    #[must_use]
+    pub fn with_truth(mut self, truth: SourceValues) -> Self {
+        self.truth = truth;
+        self
     }
 }
 
@@ -137,6 +166,7 @@ impl World for ModelWorld {
         Box::new(ModelRun {
             model: Arc::clone(&self.model),
             source,
+            truth: self.truth,
         })
     }
 
@@ -158,6 +188,7 @@ impl World for ModelWorld {
 struct ModelRun {
     model: Arc<ObservationModel>,
     source: Cell,
+    truth: SourceValues,
 }
 
 impl WorldRun for ModelRun {
@@ -169,6 +200,10 @@ impl WorldRun for ModelRun {
 
     fn clone_run(&self) -> Box<dyn WorldRun> {
         Box::new(self.clone())
+    }
+
+    fn source_values(&self) -> SourceValues {
+        self.truth
     }
 }
 
