@@ -164,3 +164,27 @@ def test_the_gil_is_released_while_episodes_run(root: Path) -> None:
     # leaves it about as many as when idle.
     assert len(idle) > 10, (len(idle), elapsed)
     assert len(during) > 0.25 * len(idle), (len(during), len(idle), elapsed, runs)
+
+
+def test_estimated_source_parameters_come_back_with_the_records(root: Path) -> None:
+    # configs/source-term.toml (SPEC section 13) on fewer levels and a smaller grid: the
+    # robot with priors reports its estimates and the world's values; the other does not.
+    document = tomllib.loads((root / "configs" / "source-term.toml").read_text())
+    document["scenario"].update(grid=[41, 41], source=[20, 4], start=[34, 38])
+    document["policies"] = {"er": {"kind": "expected-rate"}}
+    priors = document["sweep"]["scenario"][0]["field"]
+    priors["release_rate"]["levels"] = 4
+    priors["wind_angle"]["levels"] = 3
+    records = seek.run(document, episodes=2)
+    estimated = [r for r in records if r["scenario"] == "priors"]
+    assumed = [r for r in records if r["scenario"] == "paper-values"]
+    assert len(estimated) == 2 and len(assumed) == 2
+    for r in estimated:
+        assert r["release_rate_true"] == 3.0 and r["wind_angle_true"] == 0.3
+        assert 0.1 <= r["release_rate_mean"] <= 10.0
+        assert -0.6 <= r["wind_angle_mean"] <= 0.6
+    assert all("release_rate_mean" not in r for r in assumed)
+    bad = tomllib.loads((root / "configs" / "source-term.toml").read_text())
+    bad["sweep"]["scenario"][0]["field"]["release_rate"]["min"] = 0.0
+    with pytest.raises(seek.ConfigError, match=r"release_rate\.min"):
+        seek.check(bad)

@@ -306,6 +306,11 @@ mod tests {
             world_seed: 2,
             run_seed: 3,
             unproven_plans: 0,
+            release_rate_mean: None,
+            wind_angle_mean: None,
+            release_rate_true: None,
+            wind_angle_true: None,
+            contradicted: false,
         }
     }
 

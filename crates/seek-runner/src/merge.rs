@@ -179,6 +179,11 @@ mod tests {
             world_seed: 3,
             run_seed: 4,
             unproven_plans: 0,
+            release_rate_mean: None,
+            wind_angle_mean: None,
+            release_rate_true: None,
+            wind_angle_true: None,
+            contradicted: false,
         }
     }
 

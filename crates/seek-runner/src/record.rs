@@ -47,6 +47,23 @@ pub struct EpisodeRecord {
     /// 0 for policies that do not search. Absent in records of older runs, read as 0.
     #[serde(default)]
     pub unproven_plans: usize,
+    /// With a prior on the release rate (SPEC section 13): its posterior mean at the end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub release_rate_mean: Option<f64>,
+    /// With a prior on the wind angle: its posterior mean at the end (radians).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind_angle_mean: Option<f64>,
+    /// With a prior on the release rate: the world's (absent for a world without one, such
+    /// as a puff plume).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub release_rate_true: Option<f64>,
+    /// With a prior on the wind angle: the world's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind_angle_true: Option<f64>,
+    /// The episode ended because the belief was contradicted (a searched cell it was certain
+    /// of held nothing; only in a world apart from the model); absent when not.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub contradicted: bool,
 }
 
 impl EpisodeRecord {
@@ -77,6 +94,11 @@ impl EpisodeRecord {
             world_seed: seeds.world,
             run_seed: seeds.run,
             unproven_plans: r.unproven_plans,
+            release_rate_mean: r.release_rate_mean,
+            wind_angle_mean: r.wind_angle_mean,
+            release_rate_true: r.release_rate_true,
+            wind_angle_true: r.wind_angle_true,
+            contradicted: r.contradicted,
         }
     }
 

@@ -92,6 +92,11 @@ pub struct SummaryRow {
     pub search_time: Option<Stat>,
     /// Final posterior entropy, nats.
     pub final_entropy: Option<Stat>,
+    /// The episodes' posterior means of the release rate, where it is estimated (SPEC
+    /// section 13).
+    pub release_rate_mean: Option<Stat>,
+    /// The episodes' posterior means of the wind angle, where it is estimated.
+    pub wind_angle_mean: Option<Stat>,
 }
 
 /// The summary of an experiment's episodes.
@@ -129,11 +134,30 @@ impl SummaryRow {
             measurements: stat(|r| r.measurements as f64),
             search_time: stat(|r| r.search_time),
             final_entropy: stat(|r| r.final_entropy),
+            release_rate_mean: Stat::of(
+                &records
+                    .iter()
+                    .filter_map(|r| r.release_rate_mean)
+                    .collect::<Vec<_>>(),
+            ),
+            wind_angle_mean: Stat::of(
+                &records
+                    .iter()
+                    .filter_map(|r| r.wind_angle_mean)
+                    .collect::<Vec<_>>(),
+            ),
         }
     }
 
-    /// The columns of `summary.csv` and the keys of `summary.json`'s rows.
-    fn fields(&self) -> Vec<(String, Field<'_>)> {
+    /// Whether the row has estimated source parameters.
+    fn has_source_terms(&self) -> bool {
+        self.release_rate_mean.is_some() || self.wind_angle_mean.is_some()
+    }
+
+    /// The columns of `summary.csv` and the keys of `summary.json`'s rows; with
+    /// `source_terms`, the estimated parameters' columns too (only experiments with priors
+    /// have them, so other summaries keep their columns).
+    fn fields(&self, source_terms: bool) -> Vec<(String, Field<'_>)> {
         let mut out = vec![
             ("scenario".to_owned(), Field::Text(&self.scenario)),
             ("policy".to_owned(), Field::Text(&self.policy)),
@@ -153,6 +177,18 @@ impl SummaryRow {
                 format!("{name}_ci95"),
                 Field::Number(stat.and_then(|s| s.ci95)),
             ));
+        }
+        if source_terms {
+            for (name, stat) in [
+                ("release_rate_mean", self.release_rate_mean),
+                ("wind_angle_mean", self.wind_angle_mean),
+            ] {
+                out.push((format!("{name}_mean"), Field::Number(stat.map(|s| s.mean))));
+                out.push((
+                    format!("{name}_ci95"),
+                    Field::Number(stat.and_then(|s| s.ci95)),
+                ));
+            }
         }
         out
     }
@@ -201,13 +237,18 @@ impl Summary {
         }
     }
 
+    /// Whether any row has estimated source parameters.
+    fn has_source_terms(&self) -> bool {
+        self.rows.iter().any(SummaryRow::has_source_terms)
+    }
+
     /// `summary.csv`: a header and one line per row; numbers in full precision (shortest
     /// representation that reads back exactly), empty where undefined.
     #[must_use]
     pub fn to_csv(&self) -> String {
         let mut out = String::new();
         let empty = SummaryRow::of("", "", &[]);
-        let header = empty.fields();
+        let header = empty.fields(self.has_source_terms());
         out.push_str(
             &header
                 .iter()
@@ -218,7 +259,7 @@ impl Summary {
         out.push('\n');
         for row in &self.rows {
             let line: Vec<String> = row
-                .fields()
+                .fields(self.has_source_terms())
                 .into_iter()
                 .map(|(_, f)| match f {
                     Field::Text(s) => csv_field(s),
@@ -241,7 +282,7 @@ impl Summary {
             .iter()
             .map(|row| {
                 let mut m = Map::new();
-                for (k, f) in row.fields() {
+                for (k, f) in row.fields(self.has_source_terms()) {
                     let v = match f {
                         Field::Text(s) => Value::from(s),
                         Field::Count(n) => Value::from(n),
@@ -271,13 +312,18 @@ impl Summary {
             "Seed {}. Mean ± half-width of the 95% confidence interval of the mean (Student t), over every episode, failures included (a failure counts with the time it ran, which passes max_time by at most one measurement or step).\n",
             self.seed
         );
-        out.push_str("| scenario | policy | episodes | found | trajectory length | moves | measurements | search time (s) | final entropy (nats) |\n");
-        out.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+        let extra = self.has_source_terms();
+        out.push_str("| scenario | policy | episodes | found | trajectory length | moves | measurements | search time (s) | final entropy (nats) |");
+        out.push_str(if extra {
+            " release rate (posterior mean) | wind angle (rad, posterior mean) |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+        } else {
+            "\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n"
+        });
         for r in &self.rows {
             let found = r
                 .found_rate
                 .map_or("–".to_owned(), |f| format!("{:.1}%", 100.0 * f));
-            let _ = writeln!(
+            let _ = write!(
                 out,
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 r.scenario.replace('|', "\\|"),
@@ -290,6 +336,15 @@ impl Summary {
                 pm(r.search_time, 1),
                 pm(r.final_entropy, 2),
             );
+            if extra {
+                let _ = write!(
+                    out,
+                    " {} | {} |",
+                    pm(r.release_rate_mean, 3),
+                    pm(r.wind_angle_mean, 3)
+                );
+            }
+            out.push('\n');
         }
         out
     }

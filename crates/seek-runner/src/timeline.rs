@@ -155,7 +155,7 @@ impl Timeline {
                         probs,
                     );
                 }
-                TraceEvent::Absence { .. } => {}
+                TraceEvent::Absence { .. } | TraceEvent::SourceTerms { .. } => {}
             }
         }
         if frames.is_empty() {

@@ -14,6 +14,7 @@ use seek_field::Field;
 use seek_sim::{TraceEvent, TraceRecorder, run_episode_observed};
 
 use crate::config::ModelSpec;
+use crate::config::prior::{FieldPriors, field_at};
 use crate::experiment::{Experiment, Job};
 use crate::record::EpisodeRecord;
 use crate::registry::Registry;
@@ -139,11 +140,26 @@ impl TraceFile {
     ///
     /// # Errors
     /// A model the registry does not know, or parameters it refuses.
+    ///
+    /// With priors on the field's release rate or wind angle (SPEC section 13), the field at
+    /// the episode's true values where the trace has them, else at the posterior means.
     pub fn build_field(&self, registry: &Registry) -> Result<Arc<dyn Field>> {
+        let bad = |e: crate::registry::TableError| Error::Usage(format!("the trace's field: {e}"));
+        let priors = FieldPriors::of(&self.field.params).map_err(bad)?;
+        if priors.any() {
+            let r = &self.result;
+            let values = (
+                r.release_rate_true.or(r.release_rate_mean).unwrap_or(1.0),
+                r.wind_angle_true.or(r.wind_angle_mean).unwrap_or(0.0),
+            );
+            return Ok(field_at(&registry.fields, &self.field, priors, values)
+                .map_err(bad)?
+                .0);
+        }
         let built = registry
             .fields
             .build(&self.field.model, &self.field.params, &())
-            .map_err(|e| Error::Usage(format!("the trace's field: {e}")))?;
+            .map_err(bad)?;
         Ok(Arc::from(built.value))
     }
 }

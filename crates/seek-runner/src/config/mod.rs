@@ -19,6 +19,7 @@
 mod document;
 mod locate;
 mod model;
+pub(crate) mod prior;
 mod problem;
 pub(crate) mod scenario;
 mod sweep;

@@ -7,13 +7,15 @@ use std::sync::Arc;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::{Deserialize, Serialize, Serializer};
 
-use seek_bayes::ObservationModel;
+use seek_bayes::{JointPosterior, ObservationModel, SourceTermModel};
 use seek_core::{Cell, Connectivity, Grid, Motion};
+use seek_field::Field;
 use seek_sim::{InitialMeasurement, ModelWorld, Placement, Scenario, SourcePlacement, World};
 
 use toml::{Table, Value};
 
 use super::model::ModelSpec;
+use super::prior::{FieldPriors, field_at};
 use super::problem::Problem;
 use crate::registry::{Kinds, Registry, TableError, WorldContext, build_sensor};
 
@@ -224,6 +226,46 @@ fn build_model<T: ?Sized + 'static>(
     Ok((Arc::from(built.value), resolved))
 }
 
+/// The field of every level of the priors (level `a * R + r`, release levels first) and the
+/// resolved field table, the priors written back in it.
+fn level_fields(
+    registry: &Registry,
+    spec: &ModelSpec,
+    priors: FieldPriors,
+) -> Result<(Vec<Arc<dyn Field>>, ModelSpec), Problem> {
+    let in_field = |e| Problem::in_table("scenario.field", e);
+    let values =
+        |p: Option<super::prior::Prior>| p.map_or_else(|| vec![f64::NAN], |p| p.axis().values);
+    let mut fields = Vec::new();
+    let mut resolved = None;
+    for &a in &values(priors.wind_angle) {
+        for &q in &values(priors.release_rate) {
+            let (field, params) =
+                field_at(&registry.fields, spec, priors, (q, a)).map_err(in_field)?;
+            if !field.is_translation_invariant() {
+                return Err(Problem::new(
+                    "scenario.field.model",
+                    format!(
+                        "a prior on release_rate or wind_angle needs a translation-invariant field, and \"{}\" is not",
+                        spec.model
+                    ),
+                ));
+            }
+            fields.push(field);
+            resolved.get_or_insert(params);
+        }
+    }
+    let mut params = resolved.unwrap_or_default();
+    priors.write_into(&mut params);
+    Ok((
+        fields,
+        ModelSpec {
+            model: spec.model.clone(),
+            params,
+        },
+    ))
+}
+
 /// A sensor table's `temper` (the likelihood's exponent in eq. (9)), removed from `params`.
 fn take_temper(params: &mut Table) -> Result<Option<f64>, TableError> {
     let Some(v) = params.remove("temper") else {
@@ -271,7 +313,15 @@ impl ScenarioParams {
     ) -> Result<(Scenario, Self), Problem> {
         let [w, h] = self.grid;
         let grid = Grid::new(w, h).map_err(|e| Problem::new("scenario.grid", e.to_string()))?;
-        let (field, field_spec) = build_model(&registry.fields, &self.field, "scenario.field")?;
+        let priors = FieldPriors::of(&self.field.params)
+            .map_err(|e| Problem::in_table("scenario.field", e))?;
+        let (field, field_spec, level_fields) = if priors.any() {
+            let (fields, spec) = level_fields(registry, &self.field, priors)?;
+            (Arc::clone(&fields[0]), spec, Some(fields))
+        } else {
+            let (field, spec) = build_model(&registry.fields, &self.field, "scenario.field")?;
+            (field, spec, None)
+        };
         // The estimator's remedies are keys of the sensor table but not of any sensor model.
         let mut plain = self.sensor.clone();
         let temper =
@@ -293,12 +343,44 @@ impl ScenarioParams {
         if let Some(t) = temper {
             robot_sensor.params.insert("temper".into(), Value::Float(t));
         }
+        // Unknown source parameters: the levels' models, and the scenario's model is the
+        // level a policy plans with before any measurement.
+        let (source_terms, field) = match level_fields {
+            Some(fields) => {
+                let axis = |p: Option<super::prior::Prior>, default: f64| {
+                    p.map_or_else(|| seek_bayes::Axis::known(default), |p| p.axis())
+                };
+                let linear = fields.iter().all(|f| f.is_linear_in_release_rate());
+                let st = SourceTermModel::new(
+                    grid,
+                    Arc::clone(&robot),
+                    axis(priors.release_rate, 1.0),
+                    axis(priors.wind_angle, 0.0),
+                    fields.clone(),
+                    linear,
+                )
+                .map_err(|e| Problem::new("scenario.field", e.to_string()))?;
+                let start = JointPosterior::uniform_except(&st, &[])
+                    .map_err(|e| Problem::new("scenario.field", e.to_string()))?;
+                let planning = Arc::clone(&fields[start.planning_level(&st)]);
+                (Some(Arc::new(st)), planning)
+            }
+            None => (None, field),
+        };
         let model = ObservationModel::new(grid, Arc::clone(&field), robot)
             .map_err(|e| Problem::new("scenario.field", e.to_string()))?;
         // The world: the table's, or the model itself (without the estimator's background,
         // which is the robot's allowance for error, not a property of the world).
         let mut resolved_world = None;
-        let world: Option<Arc<dyn World>> = match &self.world {
+        // With priors and no world table, the world draws its parameters from the priors
+        // (built as a world of kind "model" that changes nothing; not written out).
+        let no_changes = Table::new();
+        let world_table = match (&self.world, priors.any()) {
+            (Some(table), _) => Some(table),
+            (None, true) => Some(&no_changes),
+            (None, false) => None,
+        };
+        let world: Option<Arc<dyn World>> = match world_table {
             Some(table) => {
                 let context = WorldContext {
                     grid,
@@ -315,7 +397,9 @@ impl ScenarioParams {
                 let mut params = Table::new();
                 params.insert("kind".into(), Value::String(kind));
                 params.extend(built.params);
-                resolved_world = Some(params);
+                if self.world.is_some() {
+                    resolved_world = Some(params);
+                }
                 Some(Arc::from(built.value))
             }
             None if robot_sensor.params.contains_key("background") => {
@@ -353,6 +437,9 @@ impl ScenarioParams {
         }
         if let Some(t) = temper {
             builder = builder.with_temper(t);
+        }
+        if let Some(st) = source_terms {
+            builder = builder.with_source_terms(st);
         }
         let scenario = builder.validate().map_err(|e| match e {
             seek_sim::Error::Param(e) => Problem::in_table("scenario", TableError::from(e)),

@@ -302,6 +302,15 @@ fn draw<DB: DrawingBackend>(
 ) -> Result<()> {
     root.fill(&WHITE).map_err(plot_error)?;
     let root = root.titled(title, ("sans-serif", 26)).map_err(plot_error)?;
+    // With estimated source parameters, a strip under the map shows their posterior over time.
+    let root = if has_source_terms(series) {
+        let (_, total_h) = root.dim_in_pixel();
+        let (top, bottom) = root.split_vertically(total_h.saturating_sub(PANEL_HEIGHT));
+        draw_source_terms(&bottom, series)?;
+        top
+    } else {
+        root
+    };
     let (total_w, _) = root.dim_in_pixel();
     let (left, right) = root.split_horizontally(total_w.saturating_sub(COLOUR_BAR_WIDTH));
     let (w, h) = (map.width as f64, map.height as f64);
@@ -473,6 +482,130 @@ fn draw<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Height of the strip of the source parameters' posterior (SPEC section 13), pixels.
+const PANEL_HEIGHT: u32 = 300;
+
+fn has_source_terms(series: &[PlotSeries]) -> bool {
+    series.iter().any(|s| {
+        s.trace
+            .events
+            .iter()
+            .any(|e| matches!(e, seek_sim::TraceEvent::SourceTerms { .. }))
+    })
+}
+
+/// The posterior mean of each estimated parameter over time, one panel per parameter, with
+/// its 5-95% range over the levels and the world's value dashed.
+fn draw_source_terms<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    series: &[PlotSeries],
+) -> Result<()> {
+    let panels = area.split_evenly((1, 2));
+    for (panel, wind) in panels.iter().zip([false, true]) {
+        let mut lines = Vec::new();
+        let mut levels: Option<(f64, f64)> = None;
+        for s in series {
+            let mut points = Vec::new();
+            for e in &s.trace.events {
+                if let seek_sim::TraceEvent::SourceTerms {
+                    time,
+                    release_rate,
+                    wind_angle,
+                } = e
+                {
+                    let p = if wind { wind_angle } else { release_rate };
+                    if let Some(p) = p {
+                        let (lo, hi) = (p.levels[0], p.levels[p.levels.len() - 1]);
+                        levels = Some((lo, hi));
+                        points.push((*time, p.mean, quantile(p, 0.05), quantile(p, 0.95)));
+                    }
+                }
+            }
+            let truth = if wind {
+                s.trace.result.wind_angle_true
+            } else {
+                s.trace.result.release_rate_true
+            };
+            lines.push((s.colour, points, truth));
+        }
+        let Some((lo, hi)) = levels else { continue };
+        let t_end = lines
+            .iter()
+            .flat_map(|(_, p, _)| p.iter().map(|q| q.0))
+            .fold(1.0_f64, f64::max);
+        let (name, log) = if wind {
+            ("wind angle (rad)", false)
+        } else {
+            ("release rate", true)
+        };
+        let mut chart = ChartBuilder::on(panel)
+            .margin(12)
+            .x_label_area_size(48)
+            .y_label_area_size(64)
+            .build_cartesian_2d(
+                0.0..t_end,
+                if log {
+                    math::log10(lo)..math::log10(hi)
+                } else {
+                    lo..hi
+                },
+            )
+            .map_err(plot_error)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("time (s)")
+            .y_desc(if log { "log10 release rate" } else { name })
+            .axis_desc_style(("sans-serif", 18))
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(plot_error)?;
+        let y = |v: f64| if log { math::log10(v) } else { v };
+        for (colour, points, truth) in &lines {
+            let band: Vec<(f64, f64)> = points
+                .iter()
+                .map(|p| (p.0, y(p.3)))
+                .chain(points.iter().rev().map(|p| (p.0, y(p.2))))
+                .collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    band,
+                    colour.mix(0.2).filled(),
+                )))
+                .map_err(plot_error)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    points.iter().map(|p| (p.0, y(p.1))).collect::<Vec<_>>(),
+                    colour.stroke_width(2),
+                )))
+                .map_err(plot_error)?;
+            if let Some(t) = truth {
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        [(0.0, y(*t)), (t_end, y(*t))],
+                        6,
+                        4,
+                        BLACK.stroke_width(2),
+                    ))
+                    .map_err(plot_error)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The smallest level whose cumulative posterior reaches `q`.
+fn quantile(p: &seek_sim::ParameterPosterior, q: f64) -> f64 {
+    let mut acc = 0.0;
+    for (&v, &w) in p.levels.iter().zip(&p.probs) {
+        acc += w;
+        if acc >= q {
+            return v;
+        }
+    }
+    p.levels[p.levels.len() - 1]
+}
+
 /// Draws `series` over the field of the first one's source into `PREFIX.svg` and
 /// `PREFIX.png` (the suffixes appended to `prefix`); returns the two paths. The field is
 /// built again from the trace by the `registry` entry it names.
@@ -513,8 +646,13 @@ pub fn plot_traces(
         .clone()
         .unwrap_or_else(|| format!("{}: {}", first.trace.experiment, first.trace.scenario));
     // The plotting area about square per cell: width from the grid's aspect.
-    let height = options.height.max(200);
-    let plot_h = f64::from(height) - 36.0 - 24.0 - 56.0;
+    let panel = if has_source_terms(series) {
+        PANEL_HEIGHT
+    } else {
+        0
+    };
+    let height = options.height.max(200) + panel;
+    let plot_h = f64::from(height - panel) - 36.0 - 24.0 - 56.0;
     let plot_w = plot_h * map.width as f64 / map.height as f64;
     let width = (plot_w + 64.0 + 24.0) as u32 + COLOUR_BAR_WIDTH;
     if let Some(dir) = prefix.parent().filter(|d| !d.as_os_str().is_empty()) {

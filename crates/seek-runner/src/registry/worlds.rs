@@ -10,10 +10,13 @@ use toml::{Table, Value};
 use seek_bayes::ObservationModel;
 use seek_core::Grid;
 use seek_field::{Field, Sensor, WithBackground};
-use seek_sim::{ModelWorld, Movie, PuffParams, ReplayWorld, World};
+use seek_sim::{
+    ModelWorld, Movie, ParameterPrior, PriorWorld, PuffParams, ReplayWorld, SourceValues, World,
+};
 
 use super::{Built, Kinds, Seg, TableError, from_table, type_name};
 use crate::config::ModelSpec;
+use crate::config::prior::{FieldPriors, Prior, field_at, world_field_at};
 
 /// What a world is built against: the robot's model as the configuration resolved it, and
 /// where relative paths start.
@@ -65,6 +68,85 @@ fn overlay(base: &ModelSpec, over: Option<&Value>, key: &str) -> Result<ModelSpe
         }
     }
     Ok(spec)
+}
+
+/// `kind = "model"` for a robot with priors on its field: the world's field has the world's
+/// value of each parameter with a prior, or, where the world sets none, one drawn from the
+/// prior per episode ([`PriorWorld`]); the episodes report the world's values as the truth.
+fn prior_model_world(
+    ctx: &WorldContext,
+    robot_priors: FieldPriors,
+    mut field_spec: ModelSpec,
+    sensor_spec: ModelSpec,
+) -> Result<Built<dyn World>, TableError> {
+    let in_field = |e: TableError| e.within([Seg::Key("field".into())]);
+    let world_priors = FieldPriors::of(&field_spec.params).map_err(in_field)?;
+    let value = |key: &str, prior: Option<Prior>| -> Result<ParameterPrior, TableError> {
+        match (prior, field_spec.params.get(key)) {
+            (Some(p), _) => Ok(p.draw()),
+            (None, Some(v)) => v
+                .as_float()
+                .or_else(|| v.as_integer().map(|i| i as f64))
+                .map(ParameterPrior::Fixed)
+                .ok_or_else(|| {
+                    in_field(TableError::at(
+                        key,
+                        format!("must be a number, not a {}", type_name(v)),
+                    ))
+                }),
+            (None, None) => Ok(ParameterPrior::Fixed(if key == "wind_angle" {
+                0.0
+            } else {
+                1.0
+            })),
+        }
+    };
+    let release_rate = value("release_rate", world_priors.release_rate)?;
+    let wind_angle = value("wind_angle", world_priors.wind_angle)?;
+    let (sensor, sensor_params) = build_sensor(&ctx.sensors, &sensor_spec)
+        .map_err(|e| e.within([Seg::Key("sensor".into())]))?;
+    let mut resolved = Table::new();
+    let reported = (
+        robot_priors.release_rate.is_some(),
+        robot_priors.wind_angle.is_some(),
+    );
+    let world: Box<dyn World> = match (release_rate, wind_angle) {
+        (ParameterPrior::Fixed(q), ParameterPrior::Fixed(a)) => {
+            // Every estimated parameter set by the world: one model, built once.
+            let (field, params) =
+                field_at(&ctx.fields, &field_spec, robot_priors, (q, a)).map_err(in_field)?;
+            field_spec.params = params;
+            let model = ObservationModel::new(ctx.grid, field, sensor)
+                .map_err(|e| TableError::at("field", e.to_string()))?;
+            Box::new(ModelWorld::new(Arc::new(model)).with_truth(SourceValues {
+                release_rate: reported.0.then_some(q),
+                wind_angle: reported.1.then_some(a),
+            }))
+        }
+        _ => {
+            let field_at = world_field_at(ctx.fields.clone(), field_spec.clone(), robot_priors);
+            Box::new(
+                PriorWorld::new(release_rate, wind_angle, field_at, sensor)
+                    .map_err(|e| TableError::at("field", e))?
+                    .reporting(reported.0, reported.1),
+            )
+        }
+    };
+    resolved.insert("field".into(), Value::Table(field_spec.to_table()));
+    resolved.insert(
+        "sensor".into(),
+        Value::Table(
+            ModelSpec {
+                model: sensor_spec.model,
+                params: sensor_params,
+            }
+            .to_table(),
+        ),
+    );
+    Ok(Built {
+        value: world,
+        params: resolved,
+    })
 }
 
 /// A sensor table's `background` (hits per second added everywhere), removed from `params`.
@@ -136,10 +218,17 @@ pub(super) fn model_world(
         )
         .within([Seg::Key("sensor".into())]));
     }
+    // Priors on the robot's field (SPEC section 13): the world's values are the truth; a
+    // key the world does not set is drawn from the prior in each episode.
+    let in_field = |e: TableError| e.within([Seg::Key("field".into())]);
+    let robot_priors = FieldPriors::of(&ctx.field.params).map_err(in_field)?;
+    if robot_priors.any() {
+        return prior_model_world(ctx, robot_priors, field_spec, sensor_spec);
+    }
     let field = ctx
         .fields
         .build(&field_spec.model, &field_spec.params, &())
-        .map_err(|e| e.within([Seg::Key("field".into())]))?;
+        .map_err(in_field)?;
     let (sensor, sensor_params) = build_sensor(&ctx.sensors, &sensor_spec)
         .map_err(|e| e.within([Seg::Key("sensor".into())]))?;
     let model = ObservationModel::new(ctx.grid, Arc::from(field.value), sensor)
