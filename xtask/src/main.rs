@@ -9,6 +9,7 @@
 //! cargo xtask isotropic [--check]             docs/results/isotropic-steps.{md,csv}
 //! cargo xtask reproduce [--check]             all three but the extended table
 //! cargo xtask robustness [--quick] [--check]  docs/results/robustness{,-quick}.{md,csv}
+//! cargo xtask source-term [--quick] [--check] docs/results/source-term{,-quick}.{md,csv}
 //! cargo xtask slurm-check                     docs/running-at-scale.md on a one-node Slurm
 //! cargo xtask fuzz [--time S] [--target T]... the libFuzzer targets of fuzz/, S seconds each
 //! cargo xtask portable [--cpu NAME] [--seek PATH]
@@ -35,6 +36,7 @@ mod robustness;
 #[cfg(unix)]
 mod slurm;
 mod soak;
+mod source_term;
 mod table1;
 
 fn main() {
@@ -44,7 +46,7 @@ fn main() {
     }
 }
 
-const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce | robustness [--quick] | package> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]\n       cargo xtask soak [--cases N] [--seeds S,S,...] [--random K] [--debug]";
+const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce | robustness [--quick] | source-term [--quick] | package> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]\n       cargo xtask soak [--cases N] [--seeds S,S,...] [--random K] [--debug]";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -69,8 +71,8 @@ fn run() -> Result<()> {
     let extended = flags.iter().any(|f| f == "--extended");
     let quick = flags.iter().any(|f| f == "--quick");
     ensure!(
-        !quick || task == "robustness",
-        "--quick is for robustness; {USAGE}"
+        !quick || task == "robustness" || task == "source-term",
+        "--quick is for robustness and source-term; {USAGE}"
     );
     if let Some(bad) = flags
         .iter()
@@ -89,6 +91,7 @@ fn run() -> Result<()> {
         "figure1" => table1::figure(&ws)?,
         "isotropic" => isotropic::isotropic(&ws)?,
         "robustness" => robustness::robustness(&ws, quick, check)?,
+        "source-term" => source_term::source_term(&ws, quick, check)?,
         "reproduce" => {
             ensure!(
                 !extended,
