@@ -231,9 +231,10 @@ const SCENARIO: [&str; 13] = [
     "label",
     "speed",
 ];
-const FIELD: [&str; 8] = [
+const FIELD: [&str; 9] = [
     "model",
     "release_rate",
+    "wind_angle",
     "lifetime",
     "diffusivity",
     "wind",
@@ -299,6 +300,31 @@ pub fn structured_configuration(bytes: &[u8]) {
     configuration(text.as_bytes());
 }
 
+/// Sometimes a prior (SPEC section 13) on `release_rate` or `wind_angle`, of any shape: the
+/// real names and a wrong one, ends and level counts of every sign and size, a stray key.
+fn prior(u: &mut Unstructured<'_>, field: &mut Table) -> arbitrary::Result<()> {
+    if !u.arbitrary::<bool>()? {
+        return Ok(());
+    }
+    let key = pick(u, &["release_rate", "wind_angle"])?;
+    let mut p = Table::new();
+    let name = pick(u, &["uniform", "log-uniform", "normal"])?;
+    p.insert("prior".into(), Value::String(name.into()));
+    for k in ["min", "max"] {
+        if u.ratio(7u8, 8)? {
+            p.insert(k.into(), Odd::draw(u)?.value());
+        }
+    }
+    if u.ratio(7u8, 8)? {
+        p.insert("levels".into(), Value::Integer(u.int_in_range(-2..=70)?));
+    }
+    if u.ratio(1u8, 8)? {
+        p.insert("mean".into(), Odd::draw(u)?.value());
+    }
+    field.insert(key.into(), Value::Table(p));
+    Ok(())
+}
+
 fn assemble(u: &mut Unstructured<'_>) -> arbitrary::Result<String> {
     let mut doc: Table = r#"
 name = "fuzz"
@@ -321,6 +347,9 @@ kind = "expected-rate"
             if u.arbitrary::<bool>()? {
                 let mut t = Table::new();
                 fill(u, keys, &mut t)?;
+                if key == "field" {
+                    prior(u, &mut t)?;
+                }
                 s.insert(key.into(), Value::Table(t));
             }
         }
