@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, ensure};
 
-use crate::{Output, Workspace, read_jsonl};
+use crate::{Output, Workspace, mean_ci, read_jsonl};
 
 /// One OTTO evaluation: mean steps to find the source and its 95% half-width, as OTTO's
 /// `evaluate.py` prints them (Rao-Blackwellised episodes, conditional on finding the source),
@@ -97,14 +97,6 @@ const CASES: [(&str, &str, [PolicyRuns; 2]); 2] = [
 struct Episodes {
     steps: Vec<f64>,
     found: Vec<bool>,
-}
-
-/// Mean and 95% half-width (normal quantile: the samples are large) of a sample.
-fn mean_ci(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len() as f64;
-    let m = xs.iter().sum::<f64>() / n;
-    let v = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
-    (m, 1.96 * (v / n).sqrt())
 }
 
 fn read(path: &Path) -> Result<BTreeMap<String, Episodes>> {

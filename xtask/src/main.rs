@@ -185,6 +185,17 @@ pub(crate) fn read_jsonl(path: &Path) -> Result<Vec<serde_json::Value>> {
         .collect()
 }
 
+/// Mean and 95% half-width `1.96 sd / sqrt(n)` of a sample (NaN half-width below two).
+pub(crate) fn mean_ci(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let m = xs.iter().sum::<f64>() / n;
+    if xs.len() < 2 {
+        return (m, f64::NAN);
+    }
+    let v = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
+    (m, 1.96 * (v / n).sqrt())
+}
+
 /// A generated file: its path relative to the workspace root and its content.
 pub(crate) struct Output {
     pub(crate) path: PathBuf,
@@ -226,6 +237,45 @@ impl Workspace {
         }
         fs::create_dir_all(&dir)?;
         Ok(dir)
+    }
+
+    /// Runs the table configuration `config` (experiment `name`) and returns its records in
+    /// episode order, so that neither threads nor resumption change a digit. `quick`: that
+    /// many episodes per row into the folder given. Otherwise every episode into the folder
+    /// `kept` of the scratch space, kept across invocations and resumed (`seek run
+    /// --resume`), cleared first when `fresh` (a `--check` never trusts episodes an older
+    /// build recorded).
+    pub(crate) fn run_table(
+        &self,
+        config: &str,
+        name: &str,
+        kept: &str,
+        quick: Option<(&Path, u64)>,
+        fresh: bool,
+    ) -> Result<Vec<serde_json::Value>> {
+        let run_dir = match quick {
+            Some((dir, _)) => dir.to_path_buf(),
+            None => {
+                let kept = self.scratch_dir().join(kept);
+                if fresh && kept.exists() {
+                    fs::remove_dir_all(&kept)
+                        .with_context(|| format!("clearing {}", kept.display()))?;
+                }
+                fs::create_dir_all(&kept)?;
+                kept
+            }
+        };
+        let out = run_dir.to_str().context("non-UTF-8 path")?;
+        let episodes = quick.map(|(_, n)| n.to_string());
+        let mut args = vec!["run", config, "--out", out, "--quiet"];
+        match &episodes {
+            Some(n) => args.extend(["--episodes", n]),
+            None => args.push("--resume"),
+        }
+        self.seek(&args)?;
+        let mut records = read_jsonl(&run_dir.join(name).join("episodes.jsonl"))?;
+        records.sort_by_key(|r| r["episode"].as_u64());
+        Ok(records)
     }
 
     /// The release `seek` binary, built on first use.

@@ -24,7 +24,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, ensure};
 use serde_json::Value;
 
-use crate::{Output, Workspace, read_jsonl};
+use crate::{Output, Workspace, mean_ci};
 
 const CONFIG: &str = "configs/robustness.toml";
 const MOVIE: &str = "target/movies/robustness-puff.npy";
@@ -43,16 +43,6 @@ struct Cell {
     times: Vec<f64>,
     found: usize,
     unproven: u64,
-}
-
-fn mean_ci(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len() as f64;
-    let m = xs.iter().sum::<f64>() / n;
-    if xs.len() < 2 {
-        return (m, f64::NAN);
-    }
-    let v = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
-    (m, 1.96 * (v / n).sqrt())
 }
 
 /// The value of `key = ...` in the sweep row labelled `label` of the configuration's text.
@@ -179,29 +169,8 @@ pub(crate) fn robustness(ws: &Workspace, quick: bool, fresh: bool) -> Result<Vec
 
     // 3. The table: the quick one in the scratch folder, the full one in a folder kept
     // across invocations and resumed.
-    let run_dir = if quick {
-        scratch.clone()
-    } else {
-        let kept = ws.scratch_dir().join("robustness-run");
-        if fresh && kept.exists() {
-            fs::remove_dir_all(&kept).with_context(|| format!("clearing {}", kept.display()))?;
-        }
-        fs::create_dir_all(&kept)?;
-        kept
-    };
-    let out = run_dir.to_str().context("non-UTF-8 path")?;
-    let episodes = QUICK_EPISODES.to_string();
-    let mut args = vec!["run", CONFIG, "--out", out, "--quiet"];
-    if quick {
-        args.extend(["--episodes", &episodes]);
-    } else {
-        args.push("--resume");
-    }
-    ws.seek(&args)?;
-    let mut records = read_jsonl(&run_dir.join("robustness").join("episodes.jsonl"))?;
-    // The log is in finishing order, which threads and resumption change: sum in episode
-    // order so that the table's last digits do not depend on them.
-    records.sort_by_key(|r| r["episode"].as_u64());
+    let quick_run = quick.then_some((scratch.as_path(), QUICK_EPISODES));
+    let records = ws.run_table(CONFIG, "robustness", "robustness-run", quick_run, fresh)?;
     let mut cells: BTreeMap<(String, String), Cell> = BTreeMap::new();
     // The rows in the configuration's sweep order.
     let worlds: Vec<String> = config_text

@@ -14,7 +14,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use crate::{Output, Workspace, read_jsonl};
+use crate::{Output, Workspace, mean_ci};
 
 const CONFIG: &str = "configs/source-term.toml";
 const ROBOTS: [(&str, &str); 2] = [
@@ -38,16 +38,6 @@ struct Row {
     angle_errors: Vec<f64>,
 }
 
-fn mean_ci(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len() as f64;
-    let m = xs.iter().sum::<f64>() / n;
-    if xs.len() < 2 {
-        return (m, f64::NAN);
-    }
-    let v = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
-    (m, 1.96 * (v / n).sqrt())
-}
-
 fn median(xs: &[f64]) -> f64 {
     if xs.is_empty() {
         return f64::NAN;
@@ -69,28 +59,9 @@ fn met(ok: bool) -> &'static str {
 /// Runs the task; `quick` runs `QUICK_EPISODES` per row into the `-quick` files; `fresh`
 /// (the `--check`) clears the full table's kept episodes first.
 pub(crate) fn source_term(ws: &Workspace, quick: bool, fresh: bool) -> Result<Vec<Output>> {
-    let run_dir = if quick {
-        ws.scratch("source-term-quick")?
-    } else {
-        let kept = ws.scratch_dir().join("source-term-run");
-        if fresh && kept.exists() {
-            fs::remove_dir_all(&kept).with_context(|| format!("clearing {}", kept.display()))?;
-        }
-        fs::create_dir_all(&kept)?;
-        kept
-    };
-    let out = run_dir.to_str().context("non-UTF-8 path")?;
-    let episodes = QUICK_EPISODES.to_string();
-    let mut args = vec!["run", CONFIG, "--out", out, "--quiet"];
-    if quick {
-        args.extend(["--episodes", &episodes]);
-    } else {
-        args.push("--resume");
-    }
-    ws.seek(&args)?;
-    let mut records = read_jsonl(&run_dir.join("source-term").join("episodes.jsonl"))?;
-    // Sum in episode order, so that threads and resumption cannot change a digit.
-    records.sort_by_key(|r| r["episode"].as_u64());
+    let quick_dir = ws.scratch("source-term-quick")?;
+    let quick_run = quick.then_some((quick_dir.as_path(), QUICK_EPISODES));
+    let records = ws.run_table(CONFIG, "source-term", "source-term-run", quick_run, fresh)?;
     let mut rows: BTreeMap<(String, String), Row> = BTreeMap::new();
     for r in &records {
         let robot = r["scenario"].as_str().context("record without scenario")?;
