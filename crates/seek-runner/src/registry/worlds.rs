@@ -329,12 +329,25 @@ pub fn read_movie(path: &Path, threshold: f64) -> Result<Movie, String> {
     decode_movie(&bytes, threshold)
 }
 
+/// `text` on one line: its lines trimmed, the empty ones and the caret drawings left out,
+/// joined by "; ".
+fn one_line(text: &str) -> String {
+    text.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.chars().all(|c| matches!(c, '|' | '^' | '-' | '=' | ' ')))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
 /// The movie held by `bytes`, the contents of a `.npy` file, as [`read_movie`] reads it.
 ///
 /// # Errors
 /// As [`read_movie`], but for the file's absence.
 pub fn decode_movie(bytes: &[u8], threshold: f64) -> Result<Movie, String> {
-    let npy = npyz::NpyFile::new(bytes).map_err(|e| format!("is not a NumPy .npy file: {e}"))?;
+    // npyz's header errors draw the header with a caret under the fault over several lines;
+    // a configuration error is one line.
+    let npy = npyz::NpyFile::new(bytes)
+        .map_err(|e| format!("is not a NumPy .npy file: {}", one_line(&e.to_string())))?;
     let shape: Vec<u64> = npy.shape().to_vec();
     let [t, h, w] = shape[..] else {
         return Err(format!(
