@@ -33,6 +33,39 @@ struct Member {
     json: Value,
 }
 
+/// Removes the unpacked sources of earlier packages of these members from cargo's home.
+///
+/// `cargo package` verifies each member against its siblings' packages through a local
+/// overlay registry (`$CARGO_HOME/registry/src/-HASH/`), and cargo reuses a source it has
+/// unpacked there before for the same name and version. A machine that packaged an older
+/// state of the workspace (the same version, other contents) would then build the new
+/// packages against the old ones. Only those overlay folders (their names start with `-`;
+/// real registries' do not) are touched.
+fn clear_stale_overlays(members: &[Member]) -> Result<()> {
+    let home = std::env::var_os("CARGO_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cargo")));
+    let Some(src) = home.map(|h| h.join("registry").join("src")) else {
+        return Ok(());
+    };
+    let Ok(registries) = fs::read_dir(&src) else {
+        return Ok(());
+    };
+    for registry in registries.flatten() {
+        if !registry.file_name().to_string_lossy().starts_with('-') {
+            continue;
+        }
+        for m in members {
+            let unpacked = registry.path().join(format!("{}-{}", m.name, m.version));
+            if unpacked.exists() {
+                fs::remove_dir_all(&unpacked)
+                    .with_context(|| format!("removing {}", unpacked.display()))?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Runs the task; `check` adds the metadata check and the outside crate.
 pub(crate) fn package(ws: &Workspace, check: bool) -> Result<()> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
@@ -42,6 +75,7 @@ pub(crate) fn package(ws: &Workspace, check: bool) -> Result<()> {
         check_metadata(&members)?;
     }
 
+    clear_stale_overlays(&members)?;
     let mut args = vec!["package", "--locked", "--allow-dirty"];
     for m in &members {
         args.extend(["--package", m.name.as_str()]);

@@ -339,11 +339,69 @@ fn one_line(text: &str) -> String {
         .join("; ")
 }
 
+/// Refuses a `.npy` header whose shape has more values than 64 bits count, before npyz reads
+/// it: npyz 0.9.1 multiplies the dimensions unchecked, which panics in a build with overflow
+/// checks (and wraps in one without). Only the shape tuple is looked at; whatever else is
+/// wrong with the header is npyz's to say.
+fn check_shape_product(bytes: &[u8]) -> Result<(), String> {
+    let Some(rest) = bytes.strip_prefix(b"\x93NUMPY") else {
+        return Ok(());
+    };
+    let (len, start) = match rest {
+        [1, _, a, b, ..] => (usize::from(u16::from_le_bytes([*a, *b])), 10_usize),
+        [2 | 3, _, a, b, c, d, ..] => (u32::from_le_bytes([*a, *b, *c, *d]) as usize, 12),
+        _ => return Ok(()),
+    };
+    let Some(header) = bytes.get(start..start.saturating_add(len)) else {
+        return Ok(());
+    };
+    let header = String::from_utf8_lossy(header);
+    let Some(after) = header.find("shape").map(|i| &header[i..]) else {
+        return Ok(());
+    };
+    let (Some(open), Some(close)) = (after.find('('), after.find(')')) else {
+        return Ok(());
+    };
+    if close < open {
+        return Ok(());
+    }
+    let mut product: u64 = 1;
+    for token in after[open + 1..close].split(',').map(str::trim) {
+        let Some(n) = python_int(token) else {
+            if token.is_empty() {
+                continue;
+            }
+            return Ok(());
+        };
+        product = product.checked_mul(n).ok_or_else(|| {
+            format!(
+                "has the shape {}: more values than 64 bits count",
+                &after[open..=close]
+            )
+        })?;
+    }
+    Ok(())
+}
+
+/// A Python integer literal (`12`, `1_000`, `0x1f`, `0o17`, `0b101`) as a `u64`.
+fn python_int(token: &str) -> Option<u64> {
+    let t: String = token.chars().filter(|&c| c != '_').collect();
+    let t = t.to_ascii_lowercase();
+    let (digits, radix) = match t.get(..2) {
+        Some("0x") => (&t[2..], 16),
+        Some("0o") => (&t[2..], 8),
+        Some("0b") => (&t[2..], 2),
+        _ => (t.as_str(), 10),
+    };
+    u64::from_str_radix(digits, radix).ok()
+}
+
 /// The movie held by `bytes`, the contents of a `.npy` file, as [`read_movie`] reads it.
 ///
 /// # Errors
 /// As [`read_movie`], but for the file's absence.
 pub fn decode_movie(bytes: &[u8], threshold: f64) -> Result<Movie, String> {
+    check_shape_product(bytes)?;
     // npyz's header errors draw the header with a caret under the fault over several lines;
     // a configuration error is one line.
     let npy = npyz::NpyFile::new(bytes)
@@ -422,4 +480,50 @@ pub(super) fn register(worlds: &mut Kinds<dyn World, WorldContext>) {
         replay_world,
     );
     worlds.set_default("model");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A version-1 `.npy` header with this dictionary text and no data.
+    fn header(dict: &str) -> Vec<u8> {
+        let mut text = dict.to_owned();
+        while (10 + text.len() + 1) % 64 != 0 {
+            text.push(' ');
+        }
+        text.push('\n');
+        let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+        bytes.extend_from_slice(&u16::try_from(text.len()).unwrap().to_le_bytes());
+        bytes.extend_from_slice(text.as_bytes());
+        bytes
+    }
+
+    #[test]
+    fn a_shape_past_64_bits_is_refused_before_npyz_multiplies_it() {
+        let huge = header(
+            "{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 0x100000000, 2), }",
+        );
+        let e = decode_movie(&huge, 0.5).unwrap_err();
+        assert_eq!(
+            e,
+            "has the shape (4294967296, 0x100000000, 2): more values than 64 bits count"
+        );
+        assert!(!e.contains('\n'));
+        // Within 64 bits the header goes on to npyz, which finds the data missing.
+        let fits = header("{'descr': '<f4', 'fortran_order': False, 'shape': (1_000, 2, 2), }");
+        assert!(check_shape_product(&fits).is_ok());
+        assert!(decode_movie(&fits, 0.5).is_err());
+        assert_eq!(python_int("0b101"), Some(5));
+        assert_eq!(python_int("0o17"), Some(15));
+        assert_eq!(python_int("-3"), None);
+    }
+
+    #[test]
+    fn npyz_errors_come_out_on_one_line() {
+        let bad = header("{'descr': '<f4', 'fortran_order': False, 'shape': (1, 2, 2), } `");
+        let e = decode_movie(&bad, 0.5).unwrap_err();
+        assert!(e.starts_with("is not a NumPy .npy file: "), "{e}");
+        assert!(!e.contains('\n'), "{e}");
+    }
 }
