@@ -339,11 +339,15 @@ fn one_line(text: &str) -> String {
         .join("; ")
 }
 
-/// Refuses a `.npy` header whose shape has more values than 64 bits count, before npyz reads
-/// it: npyz 0.9.1 multiplies the dimensions unchecked, which panics in a build with overflow
-/// checks (and wraps in one without). Only the shape tuple is looked at; whatever else is
-/// wrong with the header is npyz's to say.
-fn check_shape_product(bytes: &[u8]) -> Result<(), String> {
+/// The deepest nesting of brackets a `.npy` header may have.
+const MAX_HEADER_DEPTH: usize = 8;
+
+/// Refuses, before npyz reads it, a `.npy` header nested deeper than [`MAX_HEADER_DEPTH`] or
+/// whose shape has more values than 64 bits count: npyz 0.9.1 parses deep nesting in time
+/// that grows without bound, and multiplies the dimensions unchecked, which panics in a
+/// build with overflow checks (and wraps in one without). Whatever else is wrong with the
+/// header is npyz's to say.
+fn check_header(bytes: &[u8]) -> Result<(), String> {
     let Some(rest) = bytes.strip_prefix(b"\x93NUMPY") else {
         return Ok(());
     };
@@ -356,6 +360,21 @@ fn check_shape_product(bytes: &[u8]) -> Result<(), String> {
         return Ok(());
     };
     let header = String::from_utf8_lossy(header);
+    // npyz's literal parser backtracks without bound on nested brackets (40 deep took over
+    // 26 s); a header is a flat dictionary, at most a few levels deep for a structured dtype.
+    let mut depth = 0_usize;
+    for c in header.chars() {
+        match c {
+            '(' | '[' | '{' => depth += 1,
+            ')' | ']' | '}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        if depth > MAX_HEADER_DEPTH {
+            return Err(format!(
+                "has a header nested more than {MAX_HEADER_DEPTH} brackets deep: a .npy header is a flat dictionary"
+            ));
+        }
+    }
     let Some(after) = header.find("shape").map(|i| &header[i..]) else {
         return Ok(());
     };
@@ -401,7 +420,7 @@ fn python_int(token: &str) -> Option<u64> {
 /// # Errors
 /// As [`read_movie`], but for the file's absence.
 pub fn decode_movie(bytes: &[u8], threshold: f64) -> Result<Movie, String> {
-    check_shape_product(bytes)?;
+    check_header(bytes)?;
     // npyz's header errors draw the header with a caret under the fault over several lines;
     // a configuration error is one line.
     let npy = npyz::NpyFile::new(bytes)
@@ -512,11 +531,26 @@ mod tests {
         assert!(!e.contains('\n'));
         // Within 64 bits the header goes on to npyz, which finds the data missing.
         let fits = header("{'descr': '<f4', 'fortran_order': False, 'shape': (1_000, 2, 2), }");
-        assert!(check_shape_product(&fits).is_ok());
+        assert!(check_header(&fits).is_ok());
         assert!(decode_movie(&fits, 0.5).is_err());
         assert_eq!(python_int("0b101"), Some(5));
         assert_eq!(python_int("0o17"), Some(15));
         assert_eq!(python_int("-3"), None);
+    }
+
+    #[test]
+    fn a_deeply_nested_header_is_refused_before_npyz_parses_it() {
+        let deep = header(&format!(
+            "{{{}'descr': '<f4', 'fortran_order': False, 'shape': (2, 3, 4), }}",
+            "[".repeat(40)
+        ));
+        let e = decode_movie(&deep, 0.5).unwrap_err();
+        assert!(e.contains("nested more than 8 brackets deep"), "{e}");
+        // A structured dtype's few levels are fine.
+        let structured = header(
+            "{'descr': [('a', '<f4'), ('b', [('c', '<i4')])], 'fortran_order': False, 'shape': (2,), }",
+        );
+        assert!(check_header(&structured).is_ok());
     }
 
     #[test]
