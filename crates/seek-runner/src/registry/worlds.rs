@@ -105,7 +105,6 @@ fn prior_model_world(
     let wind_angle = value("wind_angle", world_priors.wind_angle)?;
     let (sensor, sensor_params) = build_sensor(&ctx.sensors, &sensor_spec)
         .map_err(|e| e.within([Seg::Key("sensor".into())]))?;
-    let mut resolved = Table::new();
     let reported = (
         robot_priors.release_rate.is_some(),
         robot_priors.wind_angle.is_some(),
@@ -132,21 +131,22 @@ fn prior_model_world(
             )
         }
     };
-    resolved.insert("field".into(), Value::Table(field_spec.to_table()));
-    resolved.insert(
-        "sensor".into(),
-        Value::Table(
-            ModelSpec {
-                model: sensor_spec.model,
-                params: sensor_params,
-            }
-            .to_table(),
-        ),
-    );
     Ok(Built {
         value: world,
-        params: resolved,
+        params: resolved_model_world(field_spec, sensor_spec.model, sensor_params),
     })
+}
+
+/// What a world of kind `model` resolves to: its field and sensor tables, every key written.
+fn resolved_model_world(field: ModelSpec, sensor_model: String, sensor_params: Table) -> Table {
+    let mut resolved = Table::new();
+    resolved.insert("field".into(), Value::Table(field.to_table()));
+    let sensor = ModelSpec {
+        model: sensor_model,
+        params: sensor_params,
+    };
+    resolved.insert("sensor".into(), Value::Table(sensor.to_table()));
+    resolved
 }
 
 /// A sensor table's `background` (hits per second added everywhere), removed from `params`.
@@ -233,30 +233,13 @@ pub(super) fn model_world(
         .map_err(|e| e.within([Seg::Key("sensor".into())]))?;
     let model = ObservationModel::new(ctx.grid, Arc::from(field.value), sensor)
         .map_err(|e| TableError::at("field", e.to_string()))?;
-    let mut resolved = Table::new();
-    resolved.insert(
-        "field".into(),
-        Value::Table(
-            ModelSpec {
-                model: field_spec.model,
-                params: field.params,
-            }
-            .to_table(),
-        ),
-    );
-    resolved.insert(
-        "sensor".into(),
-        Value::Table(
-            ModelSpec {
-                model: sensor_spec.model,
-                params: sensor_params,
-            }
-            .to_table(),
-        ),
-    );
+    let field_spec = ModelSpec {
+        model: field_spec.model,
+        params: field.params,
+    };
     Ok(Built {
         value: Box::new(ModelWorld::new(Arc::new(model))),
-        params: resolved,
+        params: resolved_model_world(field_spec, sensor_spec.model, sensor_params),
     })
 }
 
