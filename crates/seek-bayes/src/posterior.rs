@@ -51,6 +51,13 @@ impl Clone for Posterior {
             scratch: Vec::new(),
         }
     }
+
+    /// Copies into the existing probabilities (no allocation for a posterior of the same
+    /// grid): the source-term episode copies its marginal after every update.
+    fn clone_from(&mut self, source: &Self) {
+        self.grid = source.grid;
+        self.probs.clone_from(&source.probs);
+    }
 }
 
 impl PartialEq for Posterior {
