@@ -140,5 +140,45 @@ fn decision(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, solvers, hard, decision);
+/// A team's decision (SPEC section 14): 4 robots on the belief of `decision`, around the
+/// robot's cell, at horizon 20 (update, entropy, horizon, then the sequential and iterated
+/// best responses, each a full single-robot problem with its tables).
+fn team_decision(c: &mut Criterion) {
+    let world = World::new();
+    let policy = BlmpcParams {
+        kappa: 1e3,
+        max_horizon: 20,
+        ..BlmpcParams::default()
+    }
+    .validate()
+    .unwrap();
+    let _ = world.posterior.expected_rate_map(&world.model);
+    let robots = [
+        world.robot,
+        Cell::new(world.robot.x - 3, world.robot.y),
+        Cell::new(world.robot.x, world.robot.y + 3),
+        Cell::new(world.robot.x + 2, world.robot.y - 2),
+    ];
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+    let mut group = c.benchmark_group("team-decision");
+    group.bench_function(BenchmarkId::new("robots-4", 20), |b| {
+        b.iter(|| {
+            let mut posterior = world.posterior.clone();
+            for &r in &robots {
+                posterior.update(&world.model, r, 1).unwrap();
+            }
+            let lead = world.state(&posterior);
+            let states: Vec<SearchState<'_>> = robots
+                .iter()
+                .map(|&robot| SearchState { robot, ..lead })
+                .collect();
+            let plans = policy.plan_team(&states, &mut rng).unwrap();
+            assert!(plans.iter().all(|p| p.steps.len() == 20));
+            black_box(plans)
+        });
+    });
+    group.finish();
+}
+
+criterion_group!(benches, solvers, hard, decision, team_decision);
 criterion_main!(benches);

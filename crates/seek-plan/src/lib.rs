@@ -90,6 +90,7 @@ mod policy;
 mod problem;
 mod reward;
 pub mod solver;
+pub mod team;
 mod terms;
 
 pub use detection::{DetectionFunction, Geometric};
@@ -102,6 +103,7 @@ pub use reward::{
     Decision, DetectionReward, InformationReward, RewardTables, RewardTerm, TerminalReward,
 };
 pub use solver::{BranchAndBound, Exhaustive, Solution, Solver};
+pub use team::{TEAM_PASSES, TeamSolution};
 pub use terms::{DetectionTermParams, InformationTermParams, TerminalTermParams};
 
 // The README's example runs with the doc tests, so the registry page cannot drift.

@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use rand::Rng;
 
+use seek_bayes::GridMap;
 use seek_core::ParamError;
 use seek_policy::{Plan, PlanInfo, Policy, Result, SearchState};
 
@@ -119,14 +120,16 @@ impl BlmpcPolicy {
     /// grid) or a failing reward term.
     pub fn problem(&self, state: &SearchState<'_>, horizon: usize) -> Result<Problem> {
         let entropy = self.entropy(state);
-        self.problem_with_entropy(state, horizon, entropy)
+        self.problem_with_entropy(state, horizon, entropy, None)
     }
 
-    fn problem_with_entropy(
+    /// The problem with `H(pi_k)` and, when given, the expected-rate map already computed.
+    pub(crate) fn problem_with_entropy(
         &self,
         state: &SearchState<'_>,
         horizon: usize,
         entropy: f64,
+        expected_rate: Option<&GridMap>,
     ) -> Result<Problem> {
         // The fields of a state are public, so it may not have come through
         // `SearchState::new`: the same check, once per decision.
@@ -138,6 +141,7 @@ impl BlmpcPolicy {
             state,
             horizon,
             entropy,
+            expected_rate,
         };
         for term in &self.terms {
             term.accumulate(&decision, &mut tables)?;
@@ -152,13 +156,19 @@ impl BlmpcPolicy {
     pub fn solve(&self, state: &SearchState<'_>) -> Result<Solution> {
         let entropy = self.entropy(state);
         let horizon = self.horizon_with_entropy(state, entropy)?;
-        let problem = self.problem_with_entropy(state, horizon, entropy)?;
+        let problem = self.problem_with_entropy(state, horizon, entropy, None)?;
         Ok(self.solver.solve(&problem))
     }
 }
 
-impl Policy for BlmpcPolicy {
-    fn plan(&self, state: &SearchState<'_>, _rng: &mut dyn Rng) -> Result<Plan> {
+impl BlmpcPolicy {
+    /// The solver.
+    pub(crate) fn solver(&self) -> &dyn Solver {
+        self.solver.as_ref()
+    }
+
+    /// One robot's plan with its diagnostics.
+    pub(crate) fn plan_one(&self, state: &SearchState<'_>) -> Result<Plan> {
         let solution = self.solve(state)?;
         let info = PlanInfo {
             horizon: Some(solution.steps.len()),
@@ -167,5 +177,16 @@ impl Policy for BlmpcPolicy {
             nodes: Some(solution.nodes),
         };
         Ok(Plan::new(solution.steps).with_info(info))
+    }
+}
+
+impl Policy for BlmpcPolicy {
+    fn plan(&self, state: &SearchState<'_>, _rng: &mut dyn Rng) -> Result<Plan> {
+        self.plan_one(state)
+    }
+
+    /// The joint problem (11) of the team, by iterated best response ([`crate::team`]).
+    fn plan_team(&self, states: &[SearchState<'_>], _rng: &mut dyn Rng) -> Result<Vec<Plan>> {
+        self.team_plans(states)
     }
 }

@@ -12,8 +12,11 @@
 //! | [`TerminalReward`] | `lambda T(x_I)`, `T` the expected-rate map | problem (11) |
 //! | [`InformationReward`] | `y q(x_I)` with `y = 1`, `q = weight H(pi_k)` | problem (5), section IV.B |
 
+use std::borrow::Cow;
 use std::fmt::Debug;
 use std::sync::Arc;
+
+use seek_bayes::GridMap;
 
 use seek_core::{Cell, Grid, VisitCounts};
 use seek_policy::{Result, SearchState};
@@ -29,6 +32,24 @@ pub struct Decision<'a> {
     pub horizon: usize,
     /// `H(pi_k)` in the unit of the policy's `horizon_entropy`.
     pub entropy: f64,
+    /// The expected-rate map of the state, when the caller has it already (a team's
+    /// decision builds one problem per robot on one belief); terms read it through
+    /// [`Decision::expected_rate_map`].
+    pub expected_rate: Option<&'a GridMap>,
+}
+
+impl Decision<'_> {
+    /// The expected-rate map `T` of the state ([`SearchState::expected_rate_map`]), computed
+    /// unless the decision carries it.
+    ///
+    /// # Errors
+    /// As [`SearchState::expected_rate_map`].
+    pub fn expected_rate_map(&self) -> Result<Cow<'_, GridMap>> {
+        match self.expected_rate {
+            Some(map) => Ok(Cow::Borrowed(map)),
+            None => Ok(Cow::Owned(self.state.expected_rate_map()?)),
+        }
+    }
 }
 
 /// A term of the MPC objective `J_k`, summed with the others (problem 11).
@@ -309,7 +330,7 @@ impl RewardTerm for TerminalReward {
             return Ok(());
         }
         // With unknown source parameters, the expectation over them too (SPEC section 13).
-        let t = decision.state.expected_rate_map()?;
+        let t = decision.expected_rate_map()?;
         tables.add_terminal(|cell| self.lambda * t.get(cell));
         Ok(())
     }

@@ -38,10 +38,12 @@
 mod error;
 mod plan;
 mod state;
+mod team;
 
 pub use error::{Error, Result};
 pub use plan::{Plan, PlanInfo};
 pub use state::{Costs, SearchState, SourceTerms};
+pub use team::{cut_to_shortest, plan_in_turn};
 
 use std::fmt::Debug;
 
@@ -59,17 +61,53 @@ pub trait Policy: Send + Sync + Debug {
     /// # Errors
     /// When no feasible plan exists or the state is inconsistent.
     fn plan(&self, state: &SearchState<'_>, rng: &mut dyn Rng) -> Result<Plan>;
+
+    /// The plans of a team of robots sharing one belief (SPEC section 14), one per robot and
+    /// all of the same length: `states[r]` is robot `r`'s state, the same posterior and
+    /// visits (every robot's) with its own cell.
+    ///
+    /// The default decides robot by robot with [`Policy::plan`], each seeing the cells its
+    /// teammates before it will search as already searched ([`plan_in_turn`]). BLMPC
+    /// overrides it with its joint problem.
+    ///
+    /// # Errors
+    /// As [`Policy::plan`] for any robot, or no states.
+    fn plan_team(&self, states: &[SearchState<'_>], rng: &mut dyn Rng) -> Result<Vec<Plan>> {
+        plan_in_turn(self, states, rng)
+    }
+
+    /// Whether the policy can decide for a team ([`Policy::plan_team`]); the configuration
+    /// refuses a team of a policy that says no. Every policy of `seek` can.
+    fn can_plan_team(&self) -> bool {
+        true
+    }
 }
 
 impl<P: Policy + ?Sized> Policy for Box<P> {
     fn plan(&self, state: &SearchState<'_>, rng: &mut dyn Rng) -> Result<Plan> {
         (**self).plan(state, rng)
     }
+
+    fn plan_team(&self, states: &[SearchState<'_>], rng: &mut dyn Rng) -> Result<Vec<Plan>> {
+        (**self).plan_team(states, rng)
+    }
+
+    fn can_plan_team(&self) -> bool {
+        (**self).can_plan_team()
+    }
 }
 
 impl<P: Policy + ?Sized> Policy for std::sync::Arc<P> {
     fn plan(&self, state: &SearchState<'_>, rng: &mut dyn Rng) -> Result<Plan> {
         (**self).plan(state, rng)
+    }
+
+    fn plan_team(&self, states: &[SearchState<'_>], rng: &mut dyn Rng) -> Result<Vec<Plan>> {
+        (**self).plan_team(states, rng)
+    }
+
+    fn can_plan_team(&self) -> bool {
+        (**self).can_plan_team()
     }
 }
 

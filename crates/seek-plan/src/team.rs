@@ -1,0 +1,379 @@
+//! BLMPC for a team sharing one belief (SPEC section 14): the joint problem (11) whose
+//! detection reward counts every robot's visits, solved by iterated best response over the
+//! exact single-robot solver, and exactly by enumeration where the instance is small.
+//!
+//! The team's objective for plans `p_1, ..., p_N` of `I` steps each is
+//!
+//! ```text
+//! J(p_1, ..., p_N) = sum_r J_r(p_r | visits + p_1 + ... + p_(r-1))
+//! ```
+//!
+//! robot `r`'s objective (11) with the visits of the trajectory and of the robots before it
+//! counted in `m(x)`. For the paper's terms this is the same for every order of the robots:
+//! a cell visited `M` times by the team in the window adds `pi(x) (S(b + M) - S(b))`,
+//! `S(n) = sum_{m <= n} beta(x, m)`, `b` its visits so far, whoever made the visits; the
+//! terminal reward adds `lambda T(x_I)` for each robot's last cell. So robot `r`'s best
+//! response to the others' plans is its own problem (11) with *all* the other plans' visits
+//! counted, which the single-robot solver solves exactly; each response that improves it
+//! raises `J` (a potential game), so iterating the responses ends.
+//!
+//! [`BlmpcPolicy::plan_team`] starts from the sequential plan (robot 1 alone, robot 2 given
+//! robot 1, ...) and then lets each robot in turn respond to all the others, at most
+//! [`TEAM_PASSES`] rounds, keeping a response only when it is strictly better. The result is
+//! a plan no single robot can improve alone (when the passes converge), not necessarily the
+//! joint optimum; [`BlmpcPolicy::solve_team_exact`] enumerates every first robot's plan
+//! (recursively) and is the reference its gap is measured against
+//! (`cargo run --release -p seek-plan --example team_gap`, `docs/teams.md`).
+
+use seek_bayes::GridMap;
+use seek_core::{Cell, Grid, Motion, VisitCounts};
+use seek_policy::{Error, Plan, PlanInfo, Result, SearchState};
+
+use crate::policy::BlmpcPolicy;
+use crate::problem::Problem;
+use crate::solver::Solution;
+
+/// The most rounds of best responses after the sequential plan. Each round re-solves every
+/// robot's problem once; on the Table I scenarios the responses settle within two.
+pub const TEAM_PASSES: usize = 3;
+
+/// The plans of a team and what the search found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TeamSolution {
+    /// One plan of `horizon` steps per robot.
+    pub plans: Vec<Vec<Cell>>,
+    /// The team's objective `J` of the plans.
+    pub value: f64,
+    /// Whether every problem the search solved was proven optimal.
+    pub proven_optimal: bool,
+    /// Rounds of best responses that changed a plan.
+    pub passes: usize,
+    /// Search-tree nodes entered over every solve.
+    pub nodes: u64,
+}
+
+impl BlmpcPolicy {
+    /// The team's window: the horizon of eq. (10) on the shared belief, cut by the budget.
+    fn team_horizon(&self, states: &[SearchState<'_>]) -> Result<usize> {
+        let lead = states
+            .first()
+            .ok_or_else(|| Error::InvalidPlan("a team needs at least one robot".into()))?;
+        for s in states {
+            s.check()?;
+        }
+        self.horizon(lead)
+    }
+
+    /// What every robot's problem of one team decision shares: the window, the belief's
+    /// entropy and its expected-rate map (computed once, not once per robot and response).
+    fn shared(&self, lead: &SearchState<'_>, horizon: usize) -> Shared {
+        Shared {
+            horizon,
+            entropy: self.entropy(lead),
+            // A map that cannot be computed is left to the terms, which report why.
+            expected_rate: lead.expected_rate_map().ok(),
+        }
+    }
+
+    /// The problem (11) of a robot when the visits `visits` (the trajectory and the other
+    /// robots' plans) are counted.
+    fn robot_problem(
+        &self,
+        state: &SearchState<'_>,
+        visits: &VisitCounts,
+        shared: &Shared,
+    ) -> Result<Problem> {
+        let own = SearchState { visits, ..*state };
+        self.problem_with_entropy(
+            &own,
+            shared.horizon,
+            shared.entropy,
+            shared.expected_rate.as_ref(),
+        )
+    }
+
+    /// A robot's best plan when the visits `visits` are counted.
+    fn respond(
+        &self,
+        state: &SearchState<'_>,
+        visits: &VisitCounts,
+        shared: &Shared,
+    ) -> Result<Solution> {
+        let problem = self.robot_problem(state, visits, shared)?;
+        Ok(self.solver().solve(&problem))
+    }
+
+    /// The value of a robot's plan `steps` when the visits `visits` are counted.
+    fn value_of(
+        &self,
+        state: &SearchState<'_>,
+        visits: &VisitCounts,
+        shared: &Shared,
+        steps: &[Cell],
+    ) -> Result<f64> {
+        self.robot_problem(state, visits, shared)?
+            .objective(steps)
+            .ok_or_else(|| Error::InvalidPlan("a team plan left the motion model".into()))
+    }
+
+    /// The team's objective `J` of `plans` (module docs), with the horizon of their length.
+    ///
+    /// # Errors
+    /// Plans of different lengths or not of the states' motion model, or a failing term.
+    pub fn team_objective(&self, states: &[SearchState<'_>], plans: &[Vec<Cell>]) -> Result<f64> {
+        let horizon = plans.first().map_or(0, Vec::len);
+        if plans.len() != states.len() || plans.iter().any(|p| p.len() != horizon) {
+            return Err(Error::InvalidPlan(
+                "one plan of the same length per robot".into(),
+            ));
+        }
+        let shared = self.shared(&states[0], horizon);
+        self.chain_value(states, plans, &shared)
+    }
+
+    /// `J` of plans checked to be one per robot, of the window's length.
+    fn chain_value(
+        &self,
+        states: &[SearchState<'_>],
+        plans: &[Vec<Cell>],
+        shared: &Shared,
+    ) -> Result<f64> {
+        let mut visits = states[0].visits.clone();
+        let mut total = 0.0;
+        for (state, plan) in states.iter().zip(plans) {
+            total += self.value_of(state, &visits, shared, plan)?;
+            for &c in plan {
+                visits.visit(c);
+            }
+        }
+        Ok(total)
+    }
+
+    /// The team's plans by sequential and then iterated best response (module docs).
+    ///
+    /// # Errors
+    /// As [`BlmpcPolicy::solve`] for any robot.
+    pub fn solve_team(&self, states: &[SearchState<'_>]) -> Result<TeamSolution> {
+        let horizon = self.team_horizon(states)?;
+        self.solve_team_with_horizon(states, horizon)
+    }
+
+    /// [`BlmpcPolicy::solve_team`] for a given window of `horizon` steps.
+    ///
+    /// # Errors
+    /// As [`BlmpcPolicy::solve_team`].
+    pub fn solve_team_with_horizon(
+        &self,
+        states: &[SearchState<'_>],
+        horizon: usize,
+    ) -> Result<TeamSolution> {
+        let Some(lead) = states.first() else {
+            return Err(Error::InvalidPlan("a team needs at least one robot".into()));
+        };
+        let shared = self.shared(lead, horizon);
+        let mut proven = true;
+        let mut nodes = 0;
+        // Sequential: each robot responds to the robots before it.
+        let mut visits = lead.visits.clone();
+        let mut plans = Vec::with_capacity(states.len());
+        let mut values = Vec::with_capacity(states.len());
+        for state in states {
+            let s = self.respond(state, &visits, &shared)?;
+            proven &= s.proven_optimal;
+            nodes += s.nodes;
+            for &c in &s.steps {
+                visits.visit(c);
+            }
+            values.push(s.value);
+            plans.push(s.steps);
+        }
+        // Iterated: each robot responds to all the others, kept when strictly better.
+        let mut passes = 0;
+        if states.len() > 1 {
+            for _ in 0..TEAM_PASSES {
+                let mut changed = false;
+                for r in 0..states.len() {
+                    for &c in &plans[r] {
+                        visits.unvisit(c);
+                    }
+                    let current = self.value_of(&states[r], &visits, &shared, &plans[r])?;
+                    let s = self.respond(&states[r], &visits, &shared)?;
+                    proven &= s.proven_optimal;
+                    nodes += s.nodes;
+                    // A relative margin, so rounding never makes two equal plans trade
+                    // places forever.
+                    if s.value > current + 1e-12 * current.abs().max(1e-300) && s.steps != plans[r]
+                    {
+                        plans[r] = s.steps;
+                        values[r] = s.value;
+                        changed = true;
+                    } else {
+                        values[r] = current;
+                    }
+                    for &c in &plans[r] {
+                        visits.visit(c);
+                    }
+                }
+                if !changed {
+                    break;
+                }
+                passes += 1;
+            }
+        }
+        let value = if let [one] = values[..] {
+            one
+        } else {
+            self.chain_value(states, &plans, &shared)?
+        };
+        Ok(TeamSolution {
+            plans,
+            value,
+            proven_optimal: proven,
+            passes,
+            nodes,
+        })
+    }
+
+    /// The joint optimum of the team's problem by enumeration: every plan of every robot but
+    /// the last, the last one's best response solved exactly. `b^(I (N - 1))` solves for `b`
+    /// moves per step: the reference on small instances only (the gap of
+    /// [`BlmpcPolicy::solve_team`] is measured against it).
+    ///
+    /// # Errors
+    /// As [`BlmpcPolicy::solve_team`].
+    pub fn solve_team_exact(
+        &self,
+        states: &[SearchState<'_>],
+        horizon: usize,
+    ) -> Result<TeamSolution> {
+        let Some(lead) = states.first() else {
+            return Err(Error::InvalidPlan("a team needs at least one robot".into()));
+        };
+        let shared = self.shared(lead, horizon);
+        let mut visits = lead.visits.clone();
+        let mut best = (f64::NEG_INFINITY, Vec::new());
+        let mut plans = Vec::with_capacity(states.len());
+        let mut nodes = 0;
+        let mut search = Enumeration {
+            states,
+            shared: &shared,
+            best: &mut best,
+            nodes: &mut nodes,
+        };
+        self.enumerate(&mut search, &mut visits, &mut plans, 0.0)?;
+        Ok(TeamSolution {
+            plans: best.1,
+            value: best.0,
+            proven_optimal: true,
+            passes: 0,
+            nodes,
+        })
+    }
+
+    fn enumerate(
+        &self,
+        search: &mut Enumeration<'_, '_>,
+        visits: &mut VisitCounts,
+        plans: &mut Vec<Vec<Cell>>,
+        value: f64,
+    ) -> Result<()> {
+        let r = plans.len();
+        let state = &search.states[r];
+        if r + 1 == search.states.len() {
+            let s = self.respond(state, visits, search.shared)?;
+            *search.nodes += s.nodes;
+            if value + s.value > search.best.0 {
+                let mut all = plans.clone();
+                all.push(s.steps);
+                *search.best = (value + s.value, all);
+            }
+            return Ok(());
+        }
+        let problem = self.robot_problem(state, visits, search.shared)?;
+        for steps in every_plan(
+            problem.motion(),
+            problem.grid(),
+            state.robot,
+            problem.horizon(),
+        ) {
+            let v = problem
+                .objective(&steps)
+                .expect("an enumerated plan is a plan");
+            *search.nodes += 1;
+            for &c in &steps {
+                visits.visit(c);
+            }
+            plans.push(steps);
+            self.enumerate(search, visits, plans, value + v)?;
+            let steps = plans.pop().expect("pushed above");
+            for &c in &steps {
+                visits.unvisit(c);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What every robot's problem of one team decision shares.
+struct Shared {
+    horizon: usize,
+    entropy: f64,
+    expected_rate: Option<GridMap>,
+}
+
+/// The state of [`BlmpcPolicy::solve_team_exact`]'s recursion.
+struct Enumeration<'s, 'a> {
+    states: &'s [SearchState<'a>],
+    shared: &'s Shared,
+    best: &'s mut (f64, Vec<Vec<Cell>>),
+    nodes: &'s mut u64,
+}
+
+/// Every plan of `horizon` steps from `from`, in the order of [`Motion::moves`].
+fn every_plan(motion: Motion, grid: Grid, from: Cell, horizon: usize) -> Vec<Vec<Cell>> {
+    let mut out = Vec::new();
+    let mut path = Vec::with_capacity(horizon);
+    fn walk(
+        motion: Motion,
+        grid: Grid,
+        at: Cell,
+        left: usize,
+        path: &mut Vec<Cell>,
+        out: &mut Vec<Vec<Cell>>,
+    ) {
+        if left == 0 {
+            out.push(path.clone());
+            return;
+        }
+        for (_, next) in motion.successors(grid, at) {
+            path.push(next);
+            walk(motion, grid, next, left - 1, path, out);
+            path.pop();
+        }
+    }
+    walk(motion, grid, from, horizon, &mut path, &mut out);
+    out
+}
+
+impl BlmpcPolicy {
+    /// [`seek_policy::Policy::plan_team`] for BLMPC: [`BlmpcPolicy::solve_team`].
+    pub(crate) fn team_plans(&self, states: &[SearchState<'_>]) -> Result<Vec<Plan>> {
+        if let [one] = states {
+            return Ok(vec![self.plan_one(one)?]);
+        }
+        let solution = self.solve_team(states)?;
+        Ok(solution
+            .plans
+            .into_iter()
+            .map(|steps| {
+                let info = PlanInfo {
+                    horizon: Some(steps.len()),
+                    objective: Some(solution.value),
+                    proven_optimal: Some(solution.proven_optimal),
+                    nodes: Some(solution.nodes),
+                };
+                Plan::new(steps).with_info(info)
+            })
+            .collect())
+    }
+}

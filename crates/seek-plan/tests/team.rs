@@ -1,0 +1,250 @@
+//! BLMPC for teams (SPEC section 14): the team objective against its definition, the exact
+//! joint optimum against brute force, and the iterated best response against both.
+
+mod common;
+
+use rand::{Rng, RngExt, SeedableRng};
+use rand_pcg::Pcg64;
+
+use seek_bayes::Posterior;
+use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
+use seek_plan::{BlmpcParams, BlmpcPolicy, SolverKind, TEAM_PASSES};
+use seek_policy::{Policy, SearchState};
+
+use common::{World, model};
+
+const ALPHA: f64 = 0.5;
+const LAMBDA: f64 = 0.8;
+
+/// A belief after a few measurements, a trajectory, and `robots` robots on an 11 x 11 grid.
+fn instance(seed: u64, robots: usize) -> (World, Vec<Cell>) {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let grid = Grid::new(11, 11).unwrap();
+    let model = model(grid, seed % 2 == 0);
+    let source = grid.cell(rng.random_range(0..grid.len()));
+    let mut posterior = Posterior::uniform(grid);
+    let mut visits = VisitCounts::new(grid);
+    for _ in 0..rng.random_range(1..6) {
+        let at = grid.cell(rng.random_range(0..grid.len()));
+        let z = model.sensor().sample(model.rate(source, at), &mut rng);
+        posterior.update(&model, at, z).unwrap();
+        visits.visit(at);
+    }
+    let cells: Vec<Cell> = (0..robots)
+        .map(|_| Cell::new(rng.random_range(3..8), rng.random_range(3..8)))
+        .collect();
+    let world = World {
+        model,
+        motion: Motion::new(Connectivity::Four, true),
+        posterior,
+        visits,
+        robot: cells[0],
+    };
+    (world, cells)
+}
+
+fn states<'a>(world: &'a World, cells: &[Cell]) -> Vec<SearchState<'a>> {
+    cells
+        .iter()
+        .map(|&c| SearchState {
+            robot: c,
+            ..world.state(None)
+        })
+        .collect()
+}
+
+fn policy(solver: SolverKind) -> BlmpcPolicy {
+    BlmpcParams {
+        alpha: ALPHA,
+        lambda: LAMBDA,
+        solver,
+        ..BlmpcParams::default()
+    }
+    .validate()
+    .unwrap()
+}
+
+/// `J` of the team from its definition (`docs/teams.md`), independently of the planner's
+/// tables: every robot's visits counted in `m(x)` in the order given, `lambda T` at each end.
+fn team_objective_by_hand(world: &World, plans: &[Vec<Cell>]) -> f64 {
+    let t = world.posterior.expected_rate_map(&world.model).unwrap();
+    let mut visits = world.visits.clone();
+    let mut value = 0.0;
+    for plan in plans {
+        for &c in plan {
+            let earlier = visits.get(c);
+            value += world.posterior.prob(c) * ALPHA * (1.0 - ALPHA).powi(earlier as i32);
+            visits.visit(c);
+        }
+        value += LAMBDA * t.get(*plan.last().unwrap());
+    }
+    value
+}
+
+fn random_plan(world: &World, from: Cell, horizon: usize, rng: &mut impl Rng) -> Vec<Cell> {
+    let grid = world.model.grid();
+    let mut at = from;
+    (0..horizon)
+        .map(|_| {
+            let next: Vec<Cell> = world.motion.successors(grid, at).map(|(_, c)| c).collect();
+            at = next[rng.random_range(0..next.len())];
+            at
+        })
+        .collect()
+}
+
+fn every_plan(world: &World, from: Cell, horizon: usize) -> Vec<Vec<Cell>> {
+    let grid = world.model.grid();
+    let mut plans = vec![Vec::new()];
+    for _ in 0..horizon {
+        plans = plans
+            .into_iter()
+            .flat_map(|p: Vec<Cell>| {
+                let at = *p.last().unwrap_or(&from);
+                world
+                    .motion
+                    .successors(grid, at)
+                    .map(move |(_, c)| {
+                        let mut q = p.clone();
+                        q.push(c);
+                        q
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+    }
+    plans
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300)
+}
+
+#[test]
+fn team_objective_is_its_definition_in_any_order() {
+    let blmpc = policy(SolverKind::BranchAndBound);
+    let mut rng = Pcg64::seed_from_u64(14);
+    for seed in 0..40 {
+        let robots = 2 + (seed as usize % 3);
+        let (world, cells) = instance(seed, robots);
+        let horizon = rng.random_range(1..7);
+        let plans: Vec<Vec<Cell>> = cells
+            .iter()
+            .map(|&c| random_plan(&world, c, horizon, &mut rng))
+            .collect();
+        let s = states(&world, &cells);
+        let ours = blmpc.team_objective(&s, &plans).unwrap();
+        let by_hand = team_objective_by_hand(&world, &plans);
+        assert!(close(ours, by_hand), "seed {seed}: {ours} vs {by_hand}");
+        // The paper's terms make the order of the robots irrelevant.
+        let reversed: Vec<Vec<Cell>> = plans.iter().rev().cloned().collect();
+        let rev_states: Vec<SearchState<'_>> = s.iter().rev().copied().collect();
+        let other = blmpc.team_objective(&rev_states, &reversed).unwrap();
+        assert!(
+            (ours - other).abs() <= 1e-12,
+            "seed {seed}: {ours} vs {other}"
+        );
+    }
+}
+
+#[test]
+fn exact_joint_optimum_is_the_brute_force_one() {
+    let blmpc = policy(SolverKind::Exhaustive);
+    for seed in 0..12 {
+        let (world, cells) = instance(100 + seed, 2);
+        let horizon = 2 + seed as usize % 2;
+        let s = states(&world, &cells);
+        let exact = blmpc.solve_team_exact(&s, horizon).unwrap();
+        let mut best = f64::NEG_INFINITY;
+        for a in every_plan(&world, cells[0], horizon) {
+            for b in every_plan(&world, cells[1], horizon) {
+                best = best.max(team_objective_by_hand(&world, &[a.clone(), b]));
+            }
+        }
+        assert!(
+            close(exact.value, best),
+            "seed {seed}: {} vs {best}",
+            exact.value
+        );
+        assert!(close(
+            exact.value,
+            team_objective_by_hand(&world, &exact.plans)
+        ));
+    }
+}
+
+#[test]
+fn best_response_is_below_the_optimum_and_no_robot_can_improve_it_alone() {
+    let blmpc = policy(SolverKind::BranchAndBound);
+    let exhaustive = policy(SolverKind::Exhaustive);
+    let mut converged = 0;
+    for seed in 0..30 {
+        let robots = 2 + seed as usize % 2;
+        let (world, cells) = instance(200 + seed, robots);
+        let horizon = if robots == 2 { 3 } else { 2 };
+        let s = states(&world, &cells);
+        let team = blmpc.solve_team_with_horizon(&s, horizon).unwrap();
+        let exact = exhaustive.solve_team_exact(&s, horizon).unwrap();
+        assert!(team.value <= exact.value + 1e-12, "seed {seed}");
+        assert!(close(
+            team.value,
+            team_objective_by_hand(&world, &team.plans)
+        ));
+        if team.passes < TEAM_PASSES {
+            converged += 1;
+            // Robot r's exhaustive response to the others' plans is no better.
+            for (r, &cell) in cells.iter().enumerate() {
+                let mut order: Vec<usize> = (0..robots).filter(|&q| q != r).collect();
+                order.push(r);
+                let others: Vec<SearchState<'_>> = order.iter().map(|&q| s[q]).collect();
+                let base: Vec<Vec<Cell>> = order.iter().map(|&q| team.plans[q].clone()).collect();
+                let current = exhaustive.team_objective(&others, &base).unwrap();
+                for alt in every_plan(&world, cell, horizon) {
+                    let mut plans = base.clone();
+                    *plans.last_mut().unwrap() = alt;
+                    let v = team_objective_by_hand(&world, &plans);
+                    assert!(
+                        v <= current + 1e-12,
+                        "seed {seed} robot {r}: {v} > {current}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(converged >= 25, "only {converged} of 30 converged");
+}
+
+#[test]
+fn a_team_of_one_plans_as_one_robot() {
+    let blmpc = policy(SolverKind::BranchAndBound);
+    let mut rng = Pcg64::seed_from_u64(1);
+    for seed in 0..10 {
+        let (world, cells) = instance(300 + seed, 1);
+        let s = states(&world, &cells);
+        let one = blmpc.plan(&s[0], &mut rng).unwrap();
+        let team = blmpc.plan_team(&s, &mut rng).unwrap();
+        assert_eq!(team, vec![one]);
+    }
+}
+
+#[test]
+fn teammates_spread_out() {
+    // Two robots in one cell with a sharp belief: the sequential and best-response plans
+    // send them different ways, and the team's objective is above two copies of one plan.
+    let blmpc = policy(SolverKind::BranchAndBound);
+    let mut apart = 0;
+    for seed in 0..20 {
+        let (world, cells) = instance(400 + seed, 1);
+        let both = [cells[0], cells[0]];
+        let s = states(&world, &both);
+        let team = blmpc.solve_team_with_horizon(&s, 4).unwrap();
+        let single = blmpc.solve_team_with_horizon(&s[..1], 4).unwrap();
+        let copies =
+            team_objective_by_hand(&world, &[single.plans[0].clone(), single.plans[0].clone()]);
+        assert!(team.value >= copies - 1e-12, "seed {seed}");
+        if team.plans[0] != team.plans[1] {
+            apart += 1;
+        }
+    }
+    assert!(apart >= 15, "only {apart} of 20 teams spread out");
+}
