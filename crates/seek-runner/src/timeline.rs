@@ -90,6 +90,11 @@ impl Timeline {
         let mut end_time = 0.0_f64;
         for event in &trace.events {
             match event {
+                // The viewer follows one robot: a team's robot 0 (its belief is the team's).
+                TraceEvent::Measurement { robot: Some(r), .. }
+                | TraceEvent::Plan { robot: Some(r), .. }
+                | TraceEvent::Step { robot: Some(r), .. }
+                    if *r > 0 => {}
                 TraceEvent::Measurement {
                     time,
                     cell,
@@ -118,6 +123,7 @@ impl Timeline {
                     time,
                     cell,
                     found: f,
+                    ..
                 } => {
                     end_time = end_time.max(*time);
                     path_cells.push((*time, *cell));

@@ -64,6 +64,14 @@ pub struct EpisodeResult {
     /// Whether the episode ended because the belief was contradicted ([`Status::Contradicted`]).
     #[serde(default, skip_serializing_if = "is_false")]
     pub contradicted: bool,
+    /// The robots of a team (SPEC section 14); absent for one robot. `trajectory_length`,
+    /// `moves` and `measurements` are then totals over the robots, `search_time` the team's
+    /// clock and `start` robot 0's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robots: Option<usize>,
+    /// A team's measurement rounds (every robot measures at once); absent for one robot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rounds: Option<usize>,
 }
 
 #[allow(
@@ -90,6 +98,34 @@ pub trait Observer {
     /// With unknown source parameters (SPEC section 13): the belief over cells and levels
     /// after the measurement just reported to [`Observer::on_measurement`].
     fn on_source_terms(&mut self, _time: f64, _model: &SourceTermModel, _belief: &JointPosterior) {}
+
+    /// A team's episode is placed (SPEC section 14): every robot's start. The default
+    /// reports robot 0's to [`Observer::on_start`].
+    fn on_team_start(&mut self, starts: &[Cell], source: Cell, posterior: &Posterior) {
+        self.on_start(starts[0], source, posterior);
+    }
+    /// Robot `robot` of a team took the measurement `z` at `cell`; `posterior` is the
+    /// belief it went into. The default reports it to [`Observer::on_measurement`].
+    fn on_robot_measurement(
+        &mut self,
+        time: f64,
+        _robot: usize,
+        cell: Cell,
+        z: u32,
+        posterior: &Posterior,
+    ) {
+        self.on_measurement(time, cell, z, posterior);
+    }
+    /// Robot `robot` of a team was given `plan`. The default reports it to
+    /// [`Observer::on_plan`].
+    fn on_robot_plan(&mut self, _robot: usize, plan: &Plan) {
+        self.on_plan(plan);
+    }
+    /// Robot `robot` of a team stepped into `cell`. The default reports it to
+    /// [`Observer::on_step`].
+    fn on_robot_step(&mut self, time: f64, _robot: usize, cell: Cell, found: bool) {
+        self.on_step(time, cell, found);
+    }
 }
 
 /// The observer that watches nothing.
@@ -118,6 +154,9 @@ pub fn run_episode_observed(
     seeds: EpisodeSeeds,
     observer: &mut dyn Observer,
 ) -> Result<EpisodeResult> {
+    if let Some(team) = &scenario.team {
+        return crate::team::run_team(scenario, team, policy, seeds, observer);
+    }
     let mut episode = Episode::start_observed(scenario, seeds, observer)?;
     while !episode.is_done() {
         episode.step(policy, observer)?;
@@ -219,6 +258,11 @@ impl Episode {
         seeds: EpisodeSeeds,
         observer: &mut dyn Observer,
     ) -> Result<Self> {
+        if scenario.team.is_some() {
+            return Err(Error::Episode(
+                "a team's episode runs with run_episode (scenario.robots > 1): Episode steps one robot".into(),
+            ));
+        }
         let clock = Instant::now();
         let model = scenario.model.as_ref();
         let grid = model.grid();
@@ -407,36 +451,13 @@ impl Episode {
     /// The estimated and true source parameters of [`EpisodeResult`] (all `None` when they
     /// are known).
     fn source_term_results(&self) -> EpisodeResult {
-        let (mut release_rate_mean, mut wind_angle_mean) = (None, None);
-        let (mut release_rate_true, mut wind_angle_true) = (None, None);
-        if let (Some(joint), Some(model)) = (&self.joint, &self.scenario.source_terms) {
-            let truth: SourceValues = self.world.source_values();
-            if model.release_rate().is_unknown() {
-                release_rate_mean = Some(joint.release_rate_mean(model));
-                release_rate_true = truth.release_rate;
-            }
-            if model.wind_angle().is_unknown() {
-                wind_angle_mean = Some(joint.wind_angle_mean(model));
-                wind_angle_true = truth.wind_angle;
-            }
-        }
-        EpisodeResult {
-            trajectory_length: 0,
-            moves: 0,
-            measurements: 0,
-            search_time: 0.0,
-            found: false,
-            final_entropy: 0.0,
-            wall_us: 0,
-            start: self.start,
-            source: self.source,
-            unproven_plans: 0,
-            contradicted: self.status == Status::Contradicted,
-            release_rate_mean,
-            wind_angle_mean,
-            release_rate_true,
-            wind_angle_true,
-        }
+        source_term_results(
+            &self.scenario,
+            self.joint.as_ref(),
+            self.world.as_ref(),
+            (self.start, self.source),
+            self.status,
+        )
     }
 
     /// Asks `policy` for a plan (with the episode's policy stream) and executes it. A policy
@@ -577,9 +598,52 @@ impl Episode {
     }
 }
 
+/// The parts of an [`EpisodeResult`] an episode's belief over unknown source parameters and
+/// its world give (all `None` when they are known), the counts zero.
+pub(crate) fn source_term_results(
+    scenario: &Scenario,
+    joint: Option<&JointPosterior>,
+    world: &dyn WorldRun,
+    (start, source): (Cell, Cell),
+    status: Status,
+) -> EpisodeResult {
+    let (mut release_rate_mean, mut wind_angle_mean) = (None, None);
+    let (mut release_rate_true, mut wind_angle_true) = (None, None);
+    if let (Some(joint), Some(model)) = (joint, &scenario.source_terms) {
+        let truth: SourceValues = world.source_values();
+        if model.release_rate().is_unknown() {
+            release_rate_mean = Some(joint.release_rate_mean(model));
+            release_rate_true = truth.release_rate;
+        }
+        if model.wind_angle().is_unknown() {
+            wind_angle_mean = Some(joint.wind_angle_mean(model));
+            wind_angle_true = truth.wind_angle;
+        }
+    }
+    EpisodeResult {
+        trajectory_length: 0,
+        moves: 0,
+        measurements: 0,
+        search_time: 0.0,
+        found: false,
+        final_entropy: 0.0,
+        wall_us: 0,
+        start,
+        source,
+        unproven_plans: 0,
+        contradicted: status == Status::Contradicted,
+        release_rate_mean,
+        wind_angle_mean,
+        release_rate_true,
+        wind_angle_true,
+        robots: None,
+        rounds: None,
+    }
+}
+
 /// What the robot knows, from the parts of an [`Episode`] (a function of fields rather than a
 /// method, so the policy stream can be borrowed beside it).
-fn search_state<'a>(
+pub(crate) fn search_state<'a>(
     scenario: &'a Scenario,
     posterior: &'a Posterior,
     joint: Option<&'a JointPosterior>,
@@ -621,7 +685,11 @@ fn search_state<'a>(
 /// # Errors
 /// [`Error::Episode`] when no hit is possible at `rate` (a source placed where the start
 /// cannot sense it, so "positive" cannot be honoured).
-fn positive_sample(model: &ObservationModel, rate: f64, rng: &mut dyn Rng) -> Result<u32> {
+pub(crate) fn positive_sample(
+    model: &ObservationModel,
+    rate: f64,
+    rng: &mut dyn Rng,
+) -> Result<u32> {
     let sensor = model.sensor();
     let n = model.outcome_count().max(2);
     let weights: Vec<f64> = (1..n).map(|z| sensor.likelihood(z, rate)).collect();

@@ -67,6 +67,7 @@ pub mod frame;
 mod initial;
 mod scenario;
 mod seeds;
+mod team;
 mod trace;
 pub mod world;
 
@@ -74,7 +75,9 @@ pub use episode::{Episode, EpisodeResult, Observer, Status, run_episode, run_epi
 pub use error::{Error, Result};
 pub use frame::CompactPosterior;
 pub use initial::positive_first_hit_distribution;
-pub use scenario::{InitialMeasurement, Placement, Scenario, ScenarioBuilder, SourcePlacement};
+pub use scenario::{
+    InitialMeasurement, Placement, Scenario, ScenarioBuilder, SourcePlacement, Team, TeamMode,
+};
 pub use seeds::{EpisodeSeeds, stream_seed};
 pub use trace::{ParameterPosterior, Trace, TraceEvent, TraceRecorder};
 pub use world::{

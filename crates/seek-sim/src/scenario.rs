@@ -43,6 +43,28 @@ pub enum InitialMeasurement {
     Positive,
 }
 
+/// A team of robots (SPEC section 14): where each starts and whether they share one belief.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Team {
+    /// One placement per robot (`scenario.start`, a list or one value for every robot).
+    pub starts: Vec<Placement>,
+    /// `scenario.team`.
+    pub mode: TeamMode,
+}
+
+/// Whether a team's robots share one belief (`scenario.team`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TeamMode {
+    /// One belief, every robot's measurements and visits fused; the policy plans for the
+    /// team ([`seek_policy::Policy::plan_team`]) in rounds.
+    Shared,
+    /// Each robot its own belief, measurements and visits (the comparator): as many
+    /// single-robot searches of the same source and world at once, the first to find it
+    /// ending the team's.
+    Independent,
+}
+
 /// A scenario before validation; build it with [`Scenario::new`] and the `with_*` methods.
 #[derive(Debug, Clone)]
 pub struct ScenarioBuilder {
@@ -59,6 +81,7 @@ pub struct ScenarioBuilder {
     source: SourcePlacement,
     min_start_distance: f64,
     initial_measurement: InitialMeasurement,
+    team: Option<Team>,
 }
 
 /// A validated scenario: everything [`run_episode`](crate::run_episode) needs.
@@ -77,6 +100,7 @@ pub struct Scenario {
     pub(crate) source: SourcePlacement,
     pub(crate) min_start_distance: f64,
     pub(crate) initial_measurement: InitialMeasurement,
+    pub(crate) team: Option<Team>,
 }
 
 fn parameter(
@@ -108,6 +132,24 @@ impl Scenario {
             source: SourcePlacement::Uniform,
             min_start_distance: 0.0,
             initial_measurement: InitialMeasurement::Sampled,
+            team: None,
+        }
+    }
+
+    /// The team of robots, if more than the one robot of [`Scenario::start`] search.
+    #[must_use]
+    pub fn team(&self) -> Option<&Team> {
+        self.team.as_ref()
+    }
+
+    /// The scenario of one robot of a team, starting at `start` with the source at `source`
+    /// (what an independent team's robots each search).
+    pub(crate) fn one_robot(&self, start: Cell, source: Cell) -> Scenario {
+        Scenario {
+            start: Placement::Cell(start),
+            source: SourcePlacement::Cell(source),
+            team: None,
+            ..self.clone()
         }
     }
 
@@ -173,6 +215,49 @@ impl Scenario {
             .grid()
             .cells()
             .filter(move |&c| c != other && c.euclidean(other) >= self.min_start_distance)
+    }
+
+    /// Cells a source may take given the robots' starts: none of them, and at least
+    /// `min_start_distance` from each.
+    pub(crate) fn team_sources<'a>(
+        &'a self,
+        starts: &'a [Cell],
+    ) -> impl Iterator<Item = Cell> + 'a {
+        self.model.grid().cells().filter(move |&c| {
+            starts
+                .iter()
+                .all(|&s| c != s && c.euclidean(s) >= self.min_start_distance)
+        })
+    }
+
+    /// Draws a team's starts and source (SPEC section 14): with a source cell, uniform
+    /// starts among the cells allowed by it; otherwise the starts in order, then a uniform
+    /// source among the cells allowed by all of them.
+    pub(crate) fn place_team(&self, team: &Team, rng: &mut dyn Rng) -> Result<(Vec<Cell>, Cell)> {
+        let grid = self.model.grid();
+        let draw_start = |p: &Placement, rng: &mut dyn Rng| match (p, self.source) {
+            (Placement::Cell(c), _) => *c,
+            (Placement::Center, _) => grid.center(),
+            (Placement::Uniform, SourcePlacement::Cell(t)) => {
+                Self::uniform_among(self.allowed(t).collect(), rng)
+            }
+            (Placement::Uniform, _) => grid.cell(rng.random_range(0..grid.len())),
+        };
+        let starts: Vec<Cell> = team.starts.iter().map(|p| draw_start(p, rng)).collect();
+        let source = match self.source {
+            SourcePlacement::Cell(t) => t,
+            _ => {
+                let cells: Vec<Cell> = self.team_sources(&starts).collect();
+                if cells.is_empty() {
+                    return Err(Error::Episode(format!(
+                        "scenario.min_start_distance = {}: no source cell is that far from every start",
+                        self.min_start_distance
+                    )));
+                }
+                Self::uniform_among(cells, rng)
+            }
+        };
+        Ok((starts, source))
     }
 
     fn uniform_among(cells: Vec<Cell>, rng: &mut dyn Rng) -> Cell {
@@ -290,6 +375,14 @@ impl ScenarioBuilder {
         self
     }
 
+    /// A team of robots instead of the one of [`ScenarioBuilder::with_start`] (SPEC
+    /// section 14): `scenario.robots`, `scenario.start` as a list, `scenario.team`.
+    #[must_use]
+    pub fn with_team(mut self, team: Team) -> Self {
+        self.team = Some(team);
+        self
+    }
+
     /// How the first measurement is obtained (`scenario.initial_measurement`).
     #[must_use]
     pub fn with_initial_measurement(mut self, initial: InitialMeasurement) -> Self {
@@ -349,6 +442,9 @@ impl ScenarioBuilder {
                     "must differ from scenario.start",
                 ));
             }
+        }
+        if let Some(team) = &self.team {
+            check_team(team, grid, self.source, &off_grid)?;
         }
         let max_steps = match self.max_steps {
             Some(0) => return Err(parameter("max_steps", 0, "must be >= 1")),
@@ -444,6 +540,7 @@ impl ScenarioBuilder {
             source: self.source,
             min_start_distance: self.min_start_distance,
             initial_measurement: self.initial_measurement,
+            team: self.team,
         };
         // Some placement must satisfy the minimum distance.
         let feasible = match (start_cell, scenario.source) {
@@ -455,6 +552,21 @@ impl ScenarioBuilder {
                 grid.cells().any(|t| scenario.allowed(t).next().is_some())
             }
         };
+        let feasible = feasible
+            && scenario.team.as_ref().is_none_or(|team| {
+                // Fixed starts need a source cell far enough from all of them.
+                let fixed: Vec<Cell> = team
+                    .starts
+                    .iter()
+                    .filter_map(|p| match p {
+                        Placement::Cell(c) => Some(*c),
+                        Placement::Center => Some(grid.center()),
+                        Placement::Uniform => None,
+                    })
+                    .collect();
+                !matches!(scenario.source, SourcePlacement::Uniform)
+                    || scenario.team_sources(&fixed).next().is_some()
+            });
         if !feasible {
             return Err(parameter(
                 "min_start_distance",
@@ -464,4 +576,42 @@ impl ScenarioBuilder {
         }
         Ok(scenario)
     }
+}
+
+/// The checks of a team: robots, their starts on the grid, and a source apart from them.
+fn check_team(
+    team: &Team,
+    grid: seek_core::Grid,
+    source: SourcePlacement,
+    off_grid: &str,
+) -> Result<()> {
+    if team.starts.is_empty() {
+        return Err(parameter("robots", 0, "must be >= 1"));
+    }
+    for (i, p) in team.starts.iter().enumerate() {
+        if let Placement::Cell(c) = p {
+            if grid.check(*c).is_err() {
+                return Err(Error::Param(ParamError::new(
+                    format!("start[{i}]"),
+                    format!("[{}, {}]", c.x, c.y),
+                    off_grid,
+                )));
+            }
+            if source == SourcePlacement::Cell(*c) {
+                return Err(parameter(
+                    "source",
+                    format!("[{}, {}]", c.x, c.y),
+                    format!("must differ from every robot's start (robot {i} starts there)"),
+                ));
+            }
+        }
+    }
+    if source == SourcePlacement::Posterior {
+        return Err(parameter(
+            "source",
+            "\"posterior\"",
+            "draws the source from one robot's first measurement: place it (a cell or \"uniform\") for a team",
+        ));
+    }
+    Ok(())
 }

@@ -25,6 +25,9 @@ pub enum TraceEvent {
         entropy_bits: f64,
         /// The posterior's most probable cell after the update.
         map_cell: Cell,
+        /// The robot of a team that took it (SPEC section 14); absent for one robot.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        robot: Option<usize>,
     },
     /// A plan returned by the policy.
     Plan {
@@ -36,6 +39,9 @@ pub enum TraceEvent {
         objective: Option<f64>,
         /// Whether the solver proved it optimal, if reported.
         proven_optimal: Option<bool>,
+        /// The robot of a team it is for (SPEC section 14); absent for one robot.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        robot: Option<usize>,
     },
     /// A step into a cell.
     Step {
@@ -45,6 +51,9 @@ pub enum TraceEvent {
         cell: Cell,
         /// Whether the source was found there.
         found: bool,
+        /// The robot of a team that stepped (SPEC section 14); absent for one robot.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        robot: Option<usize>,
     },
     /// A snapshot of the posterior (grid index order, `y * W + x`).
     Posterior {
@@ -106,6 +115,9 @@ pub struct Trace {
     pub start: Option<Cell>,
     /// The true source.
     pub source: Option<Cell>,
+    /// A team's starts, robot by robot (SPEC section 14); empty for one robot.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub starts: Vec<Cell>,
     /// Grid width and height.
     pub grid: Option<[usize; 2]>,
     /// Events in order.
@@ -123,6 +135,51 @@ impl Trace {
                 _ => None,
             }))
             .collect()
+    }
+
+    /// Each robot's cells in order, its start first: one path for one robot, one per robot
+    /// of a team.
+    #[must_use]
+    pub fn robot_paths(&self) -> Vec<Vec<Cell>> {
+        if self.starts.is_empty() {
+            return vec![self.path()];
+        }
+        let mut paths: Vec<Vec<Cell>> = self.starts.iter().map(|&s| vec![s]).collect();
+        for e in &self.events {
+            if let TraceEvent::Step {
+                cell,
+                robot: Some(r),
+                ..
+            } = e
+            {
+                if let Some(p) = paths.get_mut(*r) {
+                    p.push(*cell);
+                }
+            }
+        }
+        paths
+    }
+
+    /// Each robot's measurement cells in order (one list for one robot).
+    #[must_use]
+    pub fn robot_measurement_cells(&self) -> Vec<Vec<Cell>> {
+        if self.starts.is_empty() {
+            return vec![self.measurement_cells()];
+        }
+        let mut cells = vec![Vec::new(); self.starts.len()];
+        for e in &self.events {
+            if let TraceEvent::Measurement {
+                cell,
+                robot: Some(r),
+                ..
+            } = e
+            {
+                if let Some(c) = cells.get_mut(*r) {
+                    c.push(*cell);
+                }
+            }
+        }
+        cells
     }
 
     /// The cells where measurements were taken, in order.
@@ -167,17 +224,25 @@ impl TraceRecorder {
         self.frame_every = every;
         self
     }
-}
 
-impl Observer for TraceRecorder {
-    fn on_start(&mut self, start: Cell, source: Cell, posterior: &Posterior) {
-        let grid = posterior.grid();
-        self.trace.start = Some(start);
-        self.trace.source = Some(source);
-        self.trace.grid = Some([grid.width(), grid.height()]);
+    fn record_plan(&mut self, robot: Option<usize>, plan: &Plan) {
+        self.trace.events.push(TraceEvent::Plan {
+            steps: plan.steps.clone(),
+            horizon: plan.info.horizon,
+            objective: plan.info.objective,
+            proven_optimal: plan.info.proven_optimal,
+            robot,
+        });
     }
 
-    fn on_measurement(&mut self, time: f64, cell: Cell, z: u32, posterior: &Posterior) {
+    fn record_measurement(
+        &mut self,
+        time: f64,
+        robot: Option<usize>,
+        cell: Cell,
+        z: u32,
+        posterior: &Posterior,
+    ) {
         self.measurements += 1;
         self.trace.events.push(TraceEvent::Measurement {
             time,
@@ -185,6 +250,7 @@ impl Observer for TraceRecorder {
             z,
             entropy_bits: posterior.entropy_bits(),
             map_cell: posterior.map_cell(),
+            robot,
         });
         if self.snapshot_every > 0 && (self.measurements - 1) % self.snapshot_every == 0 {
             self.trace.events.push(TraceEvent::Posterior {
@@ -200,20 +266,60 @@ impl Observer for TraceRecorder {
             });
         }
     }
+}
 
-    fn on_plan(&mut self, plan: &Plan) {
-        self.trace.events.push(TraceEvent::Plan {
-            steps: plan.steps.clone(),
-            horizon: plan.info.horizon,
-            objective: plan.info.objective,
-            proven_optimal: plan.info.proven_optimal,
+impl Observer for TraceRecorder {
+    fn on_start(&mut self, start: Cell, source: Cell, posterior: &Posterior) {
+        let grid = posterior.grid();
+        self.trace.start = Some(start);
+        self.trace.source = Some(source);
+        self.trace.grid = Some([grid.width(), grid.height()]);
+    }
+
+    fn on_measurement(&mut self, time: f64, cell: Cell, z: u32, posterior: &Posterior) {
+        self.record_measurement(time, None, cell, z, posterior);
+    }
+
+    fn on_team_start(&mut self, starts: &[Cell], source: Cell, posterior: &Posterior) {
+        self.on_start(starts[0], source, posterior);
+        self.trace.starts = starts.to_vec();
+    }
+
+    fn on_robot_measurement(
+        &mut self,
+        time: f64,
+        robot: usize,
+        cell: Cell,
+        z: u32,
+        posterior: &Posterior,
+    ) {
+        self.record_measurement(time, Some(robot), cell, z, posterior);
+    }
+
+    fn on_robot_plan(&mut self, robot: usize, plan: &Plan) {
+        self.record_plan(Some(robot), plan);
+    }
+
+    fn on_robot_step(&mut self, time: f64, robot: usize, cell: Cell, found: bool) {
+        self.trace.events.push(TraceEvent::Step {
+            time,
+            cell,
+            found,
+            robot: Some(robot),
         });
     }
 
+    fn on_plan(&mut self, plan: &Plan) {
+        self.record_plan(None, plan);
+    }
+
     fn on_step(&mut self, time: f64, cell: Cell, found: bool) {
-        self.trace
-            .events
-            .push(TraceEvent::Step { time, cell, found });
+        self.trace.events.push(TraceEvent::Step {
+            time,
+            cell,
+            found,
+            robot: None,
+        });
     }
 
     fn on_source_terms(&mut self, time: f64, model: &SourceTermModel, belief: &JointPosterior) {

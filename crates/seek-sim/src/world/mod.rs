@@ -69,6 +69,17 @@ pub trait WorldRun: Send + Sync + Debug {
     /// measurement noise. Windows come in increasing order.
     fn measure(&mut self, cell: Cell, from: f64, dt: f64, noise: &mut dyn Rng) -> u32;
 
+    /// The measurements at several cells over the same window (a team's round, SPEC
+    /// section 14), in the order of `cells`, noise drawn in that order. The default measures
+    /// cell by cell, right for a world without a clock of its own; a world that moves on as
+    /// it measures (puffs) overrides it.
+    fn measure_all(&mut self, cells: &[Cell], from: f64, dt: f64, noise: &mut dyn Rng) -> Vec<u32> {
+        cells
+            .iter()
+            .map(|&c| self.measure(c, from, dt, noise))
+            .collect()
+    }
+
     /// A copy of the run in its present state.
     fn clone_run(&self) -> Box<dyn WorldRun>;
 

@@ -436,6 +436,27 @@ impl PuffRun {
         count
     }
 
+    /// [`PuffRun::hits`] at several cells over one window (a team's round): each cell's
+    /// distinct puffs, from one pass over the substeps.
+    pub fn hits_all(&mut self, cells: &[Cell], from: f64, dt: f64) -> Vec<u32> {
+        let h = self.world.params.substep;
+        self.advance_to(from);
+        let (first, last) = substeps_in(from, from + dt, h);
+        let mut counted: Vec<Vec<u64>> = vec![Vec::new(); cells.len()];
+        for _ in first.max(self.step + 1)..=last {
+            self.advance();
+            for (seen, cell) in counted.iter_mut().zip(cells) {
+                let at = [cell.x as f64, cell.y as f64];
+                for p in &self.puffs {
+                    if self.covers(p, at) && !seen.contains(&p.id) {
+                        seen.push(p.id);
+                    }
+                }
+            }
+        }
+        counted.iter().map(|seen| seen.len() as u32).collect()
+    }
+
     /// A frame of the world's concentration movie (SPEC section 12's `seek world`): for each
     /// cell of `grid`, row-major from `y = 0`, the distinct puffs that covered its centre at
     /// some substep of `(from, from + span]`. A replay of such frames, `span = substep` and
@@ -479,6 +500,16 @@ impl PuffRun {
 impl WorldRun for PuffRun {
     fn measure(&mut self, cell: Cell, from: f64, dt: f64, _noise: &mut dyn Rng) -> u32 {
         self.hits(cell, from, dt)
+    }
+
+    fn measure_all(
+        &mut self,
+        cells: &[Cell],
+        from: f64,
+        dt: f64,
+        _noise: &mut dyn Rng,
+    ) -> Vec<u32> {
+        self.hits_all(cells, from, dt)
     }
 
     fn clone_run(&self) -> Box<dyn WorldRun> {
