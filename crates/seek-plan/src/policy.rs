@@ -33,10 +33,17 @@ impl BlmpcParams {
             Arc::new(DetectionReward::new(Arc::new(detection))),
             Arc::new(TerminalReward::new(self.lambda)),
         ];
+        let team_solver: Arc<dyn Solver> = match self.solver {
+            SolverKind::BranchAndBound => Arc::new(BranchAndBound::bounded(
+                self.safety_node_limit.min(crate::team::TEAM_NODE_LIMIT),
+            )),
+            _ => Arc::clone(&solver),
+        };
         Ok(BlmpcPolicy {
             params: self,
             terms,
             solver,
+            team_solver,
         })
     }
 }
@@ -57,6 +64,7 @@ pub struct BlmpcPolicy {
     params: BlmpcParams,
     terms: Vec<Arc<dyn RewardTerm>>,
     solver: Arc<dyn Solver>,
+    team_solver: Arc<dyn Solver>,
 }
 
 impl BlmpcPolicy {
@@ -90,6 +98,7 @@ impl BlmpcPolicy {
     #[must_use]
     pub fn with_solver(mut self, solver: impl Solver + 'static) -> Self {
         self.solver = Arc::new(solver);
+        self.team_solver = Arc::clone(&self.solver);
         self
     }
 
@@ -162,9 +171,11 @@ impl BlmpcPolicy {
 }
 
 impl BlmpcPolicy {
-    /// The solver.
-    pub(crate) fn solver(&self) -> &dyn Solver {
-        self.solver.as_ref()
+    /// The solver of a team's best responses: the policy's, with its node limit cut to
+    /// [`TEAM_NODE_LIMIT`](crate::team::TEAM_NODE_LIMIT) when it is the default branch and
+    /// bound.
+    pub(crate) fn team_solver(&self) -> &dyn Solver {
+        self.team_solver.as_ref()
     }
 
     /// One robot's plan with its diagnostics.

@@ -37,6 +37,13 @@ use crate::solver::Solution;
 /// robot's problem once; on the Table I scenarios the responses settle within two.
 pub const TEAM_PASSES: usize = 3;
 
+/// The most search nodes of one best response with the default solver (branch and bound):
+/// a team's decision solves `N (1 + passes)` problems, and a response whose bounds are weak
+/// (most of the mass on a few cells the teammates already visit) could otherwise spend the
+/// single-robot safety limit on each. A response cut short keeps its best plan, counts as
+/// not proven optimal (`unproven_plans`), and is kept only if it improves the team's `J`.
+pub const TEAM_NODE_LIMIT: u64 = 200_000;
+
 /// The plans of a team and what the search found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TeamSolution {
@@ -100,7 +107,7 @@ impl BlmpcPolicy {
         shared: &Shared,
     ) -> Result<Solution> {
         let problem = self.robot_problem(state, visits, shared)?;
-        Ok(self.solver().solve(&problem))
+        Ok(self.team_solver().solve(&problem))
     }
 
     /// The value of a robot's plan `steps` when the visits `visits` are counted.

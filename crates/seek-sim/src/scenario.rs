@@ -591,11 +591,9 @@ fn check_team(
     for (i, p) in team.starts.iter().enumerate() {
         if let Placement::Cell(c) = p {
             if grid.check(*c).is_err() {
-                return Err(Error::Param(ParamError::new(
-                    format!("start[{i}]"),
-                    format!("[{}, {}]", c.x, c.y),
-                    off_grid,
-                )));
+                return Err(Error::Param(
+                    ParamError::new("start", format!("[{}, {}]", c.x, c.y), off_grid).at_index(i),
+                ));
             }
             if source == SourcePlacement::Cell(*c) {
                 return Err(parameter(

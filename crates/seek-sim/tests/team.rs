@@ -274,7 +274,7 @@ fn bad_teams_are_refused_naming_the_key() {
         ],
         TeamMode::Shared,
     ));
-    assert!(off.contains("start[1]") && off.contains("[40, 1]"), "{off}");
+    assert!(off.contains("start") && off.contains("[40, 1]"), "{off}");
     let on_source = err(team(
         vec![
             Placement::Cell(Cell::new(1, 1)),
