@@ -311,6 +311,8 @@ mod tests {
             release_rate_true: None,
             wind_angle_true: None,
             contradicted: false,
+            robots: None,
+            rounds: None,
         }
     }
 

@@ -64,6 +64,12 @@ pub struct EpisodeRecord {
     /// of held nothing; only in a world apart from the model); absent when not.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub contradicted: bool,
+    /// A team's robots (SPEC section 14); absent for one robot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robots: Option<usize>,
+    /// A team's measurement rounds; absent for one robot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rounds: Option<usize>,
 }
 
 impl EpisodeRecord {
@@ -99,6 +105,8 @@ impl EpisodeRecord {
             release_rate_true: r.release_rate_true,
             wind_angle_true: r.wind_angle_true,
             contradicted: r.contradicted,
+            robots: r.robots,
+            rounds: r.rounds,
         }
     }
 

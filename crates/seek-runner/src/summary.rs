@@ -97,6 +97,16 @@ pub struct SummaryRow {
     pub release_rate_mean: Option<Stat>,
     /// The episodes' posterior means of the wind angle, where it is estimated.
     pub wind_angle_mean: Option<Stat>,
+    /// A team's measurement rounds (SPEC section 14); `None` for one robot.
+    pub rounds: Option<Stat>,
+}
+
+/// The columns only some experiments have: the estimated source parameters (SPEC section
+/// 13) and a team's rounds (section 14). Summaries without them keep their columns.
+#[derive(Debug, Clone, Copy)]
+struct Extras {
+    source_terms: bool,
+    rounds: bool,
 }
 
 /// The summary of an experiment's episodes.
@@ -146,6 +156,12 @@ impl SummaryRow {
                     .filter_map(|r| r.wind_angle_mean)
                     .collect::<Vec<_>>(),
             ),
+            rounds: Stat::of(
+                &records
+                    .iter()
+                    .filter_map(|r| r.rounds.map(|n| n as f64))
+                    .collect::<Vec<_>>(),
+            ),
         }
     }
 
@@ -157,7 +173,7 @@ impl SummaryRow {
     /// The columns of `summary.csv` and the keys of `summary.json`'s rows; with
     /// `source_terms`, the estimated parameters' columns too (only experiments with priors
     /// have them, so other summaries keep their columns).
-    fn fields(&self, source_terms: bool) -> Vec<(String, Field<'_>)> {
+    fn fields(&self, extras: Extras) -> Vec<(String, Field<'_>)> {
         let mut out = vec![
             ("scenario".to_owned(), Field::Text(&self.scenario)),
             ("policy".to_owned(), Field::Text(&self.policy)),
@@ -178,7 +194,17 @@ impl SummaryRow {
                 Field::Number(stat.and_then(|s| s.ci95)),
             ));
         }
-        if source_terms {
+        if extras.rounds {
+            out.push((
+                "rounds_mean".to_owned(),
+                Field::Number(self.rounds.map(|s| s.mean)),
+            ));
+            out.push((
+                "rounds_ci95".to_owned(),
+                Field::Number(self.rounds.and_then(|s| s.ci95)),
+            ));
+        }
+        if extras.source_terms {
             for (name, stat) in [
                 ("release_rate_mean", self.release_rate_mean),
                 ("wind_angle_mean", self.wind_angle_mean),
@@ -237,9 +263,12 @@ impl Summary {
         }
     }
 
-    /// Whether any row has estimated source parameters.
-    fn has_source_terms(&self) -> bool {
-        self.rows.iter().any(SummaryRow::has_source_terms)
+    /// Which optional columns the rows have.
+    fn extras(&self) -> Extras {
+        Extras {
+            source_terms: self.rows.iter().any(SummaryRow::has_source_terms),
+            rounds: self.rows.iter().any(|r| r.rounds.is_some()),
+        }
     }
 
     /// `summary.csv`: a header and one line per row; numbers in full precision (shortest
@@ -248,7 +277,7 @@ impl Summary {
     pub fn to_csv(&self) -> String {
         let mut out = String::new();
         let empty = SummaryRow::of("", "", &[]);
-        let header = empty.fields(self.has_source_terms());
+        let header = empty.fields(self.extras());
         out.push_str(
             &header
                 .iter()
@@ -259,7 +288,7 @@ impl Summary {
         out.push('\n');
         for row in &self.rows {
             let line: Vec<String> = row
-                .fields(self.has_source_terms())
+                .fields(self.extras())
                 .into_iter()
                 .map(|(_, f)| match f {
                     Field::Text(s) => csv_field(s),
@@ -282,7 +311,7 @@ impl Summary {
             .iter()
             .map(|row| {
                 let mut m = Map::new();
-                for (k, f) in row.fields(self.has_source_terms()) {
+                for (k, f) in row.fields(self.extras()) {
                     let v = match f {
                         Field::Text(s) => Value::from(s),
                         Field::Count(n) => Value::from(n),
@@ -312,13 +341,18 @@ impl Summary {
             "Seed {}. Mean ± half-width of the 95% confidence interval of the mean (Student t), over every episode, failures included (a failure counts with the time it ran, which passes max_time by at most one measurement or step).\n",
             self.seed
         );
-        let extra = self.has_source_terms();
+        let extras = self.extras();
+        let extra = extras.source_terms;
         out.push_str("| scenario | policy | episodes | found | trajectory length | moves | measurements | search time (s) | final entropy (nats) |");
-        out.push_str(if extra {
-            " release rate (posterior mean) | wind angle (rad, posterior mean) |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
-        } else {
-            "\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n"
-        });
+        if extras.rounds {
+            out.push_str(" rounds |");
+        }
+        if extra {
+            out.push_str(" release rate (posterior mean) | wind angle (rad, posterior mean) |");
+        }
+        out.push_str("\n|---|---|---:|---:|---:|---:|---:|---:|---:|");
+        out.push_str(&"---:|".repeat(usize::from(extras.rounds) + 2 * usize::from(extra)));
+        out.push('\n');
         for r in &self.rows {
             let found = r
                 .found_rate
@@ -336,6 +370,9 @@ impl Summary {
                 pm(r.search_time, 1),
                 pm(r.final_entropy, 2),
             );
+            if extras.rounds {
+                let _ = write!(out, " {} |", pm(r.rounds, 1));
+            }
             if extra {
                 let _ = write!(
                     out,

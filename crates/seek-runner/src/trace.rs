@@ -31,6 +31,9 @@ pub struct TraceMeasurement {
     pub z: u32,
     /// Posterior entropy after it, bits.
     pub entropy_bits: f64,
+    /// The robot of a team that took it (SPEC section 14); absent for one robot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<usize>,
 }
 
 /// The trace format this version writes: 2 added compact posterior `frame` events,
@@ -77,8 +80,12 @@ pub struct TraceFile {
     pub source: Cell,
     /// The episode's record, as in `episodes.jsonl`.
     pub result: EpisodeRecord,
-    /// The robot's cells in order, the start first.
+    /// The robot's cells in order, the start first (a team's robot 0).
     pub path: Vec<Cell>,
+    /// A team's cells robot by robot, each start first (SPEC section 14); absent for one
+    /// robot.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub robot_paths: Vec<Vec<Cell>>,
     /// The measurements in order.
     pub measurements: Vec<TraceMeasurement>,
     /// Every event (measurements, plans with their horizons, steps, posterior snapshots).
@@ -272,12 +279,14 @@ pub fn trace_episode_with_frames(
                 cell,
                 z,
                 entropy_bits,
+                robot,
                 ..
             } => Some(TraceMeasurement {
                 time: *time,
                 cell: *cell,
                 z: *z,
                 entropy_bits: *entropy_bits,
+                robot: *robot,
             }),
             _ => None,
         })
@@ -299,7 +308,12 @@ pub fn trace_episode_with_frames(
         sensor: p.sensor.clone(),
         start: result.start,
         source: result.source,
-        path: trace.path(),
+        path: trace.robot_paths().swap_remove(0),
+        robot_paths: if trace.starts.is_empty() {
+            Vec::new()
+        } else {
+            trace.robot_paths()
+        },
         measurements,
         result: EpisodeRecord::new(
             &variant.label,

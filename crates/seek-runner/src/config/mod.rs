@@ -30,7 +30,9 @@ use std::path::Path;
 use toml::Value;
 
 pub use model::ModelSpec;
-pub use scenario::{InitialMeasurementParam, ScenarioParams, SourceParam, StartParam};
+pub use scenario::{
+    InitialMeasurementParam, ScenarioParams, SourceParam, StartParam, StartsParam, TeamParam,
+};
 
 use crate::experiment::Experiment;
 use crate::registry::Registry;
@@ -125,6 +127,10 @@ mod tests {
         ) -> seek_policy::Result<seek_policy::Plan> {
             Ok(seek_policy::Plan::new(vec![s.robot]))
         }
+
+        fn can_plan_team(&self) -> bool {
+            false
+        }
     }
 
     #[derive(serde::Serialize, serde::Deserialize)]
@@ -174,6 +180,15 @@ alpha = 0.5
             Err(Error::Config(e)) => *e,
             other => panic!("expected a configuration error, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn a_team_of_a_policy_that_cannot_plan_for_one_is_refused() {
+        let team = BASE.replace("start = [0, 0]", "start = [0, 0]\nrobots = 2");
+        let e = config_error(&team);
+        assert_eq!(e.key.as_deref(), Some("policies.a.kind"));
+        assert!(e.to_string().contains("scenario.robots = 2"), "{e}");
+        assert!(parse(BASE).is_ok());
     }
 
     #[test]

@@ -10,7 +10,9 @@ use serde::{Deserialize, Serialize, Serializer};
 use seek_bayes::{JointPosterior, ObservationModel, SourceTermModel};
 use seek_core::{Cell, Connectivity, Grid, Motion};
 use seek_field::Field;
-use seek_sim::{InitialMeasurement, ModelWorld, Placement, Scenario, SourcePlacement, World};
+use seek_sim::{
+    InitialMeasurement, ModelWorld, Placement, Scenario, SourcePlacement, Team, TeamMode, World,
+};
 
 use toml::{Table, Value};
 
@@ -41,6 +43,34 @@ pub enum StartParam {
     Uniform,
     /// The centre cell `(W / 2, H / 2)`.
     Center,
+}
+
+/// Where a team's robots start (`scenario.start`, SPEC section 14): one placement for every
+/// robot (`[x, y]`, `"uniform"`, `"center"`), or a list of one per robot
+/// (`[[85, 15], [15, 85]]`, `["center", [3, 4]]`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum StartsParam {
+    /// One placement for every robot (the only form for one robot).
+    Every(StartParam),
+    /// One placement per robot, in robot order.
+    Each(Vec<StartParam>),
+}
+
+impl Default for StartsParam {
+    fn default() -> Self {
+        Self::Every(StartParam::default())
+    }
+}
+
+/// Whether a team shares one belief (`scenario.team`, SPEC section 14).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TeamParam {
+    /// One belief, every robot's measurements fused.
+    #[default]
+    Shared,
+    /// Each robot its own belief: the comparator.
+    Independent,
 }
 
 /// How the first measurement is obtained (`scenario.initial_measurement`).
@@ -117,6 +147,88 @@ impl<'de> Deserialize<'de> for StartParam {
     }
 }
 
+/// An element of a `scenario.start` list: a coordinate (the list is then one cell) or a
+/// placement (the list is one per robot).
+enum StartElement {
+    Coordinate(usize),
+    Start(StartParam),
+}
+
+impl<'de> Deserialize<'de> for StartElement {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct ElementVisitor;
+        impl<'de> Visitor<'de> for ElementVisitor {
+            type Value = StartElement;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                write!(f, "a coordinate, a cell [x, y], \"uniform\" or \"center\"")
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<StartElement, E> {
+                usize::try_from(v)
+                    .map(StartElement::Coordinate)
+                    .map_err(|_| E::invalid_value(de::Unexpected::Unsigned(v), &self))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<StartElement, E> {
+                usize::try_from(v)
+                    .map(StartElement::Coordinate)
+                    .map_err(|_| E::invalid_value(de::Unexpected::Signed(v), &self))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<StartElement, E> {
+                StartParam::deserialize(de::value::StrDeserializer::<E>::new(v))
+                    .map(StartElement::Start)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<StartElement, A::Error> {
+                StartParam::deserialize(de::value::SeqAccessDeserializer::new(seq))
+                    .map(StartElement::Start)
+            }
+        }
+        d.deserialize_any(ElementVisitor)
+    }
+}
+
+impl<'de> Deserialize<'de> for StartsParam {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct StartsVisitor;
+        impl<'de> Visitor<'de> for StartsVisitor {
+            type Value = StartsParam;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                write!(
+                    f,
+                    "a cell [x, y], \"uniform\", \"center\" or a list of them, one per robot"
+                )
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<StartsParam, E> {
+                StartParam::deserialize(de::value::StrDeserializer::<E>::new(v))
+                    .map(StartsParam::Every)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<StartsParam, A::Error> {
+                let mut coordinates = Vec::new();
+                let mut starts = Vec::new();
+                while let Some(e) = seq.next_element::<StartElement>()? {
+                    match e {
+                        StartElement::Coordinate(c) => coordinates.push(c),
+                        StartElement::Start(s) => starts.push(s),
+                    }
+                }
+                match (coordinates.as_slice(), starts.is_empty()) {
+                    (&[x, y], true) => Ok(StartsParam::Every(StartParam::Cell([x, y]))),
+                    ([], false) => Ok(StartsParam::Each(starts)),
+                    _ => Err(de::Error::invalid_value(de::Unexpected::Seq, &self)),
+                }
+            }
+        }
+        d.deserialize_any(StartsVisitor)
+    }
+}
+
+impl Serialize for StartsParam {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Every(one) => one.serialize(s),
+            Self::Each(list) => list.serialize(s),
+        }
+    }
+}
+
 impl Serialize for SourceParam {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         match self {
@@ -168,9 +280,15 @@ pub struct ScenarioParams {
     /// Where the source is.
     #[serde(default)]
     pub source: SourceParam,
-    /// Where the robot starts.
+    /// Where the robot starts (a team: every robot, or a list of one per robot).
     #[serde(default)]
-    pub start: StartParam,
+    pub start: StartsParam,
+    /// The number of robots (SPEC section 14); absent, one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robots: Option<usize>,
+    /// Whether a team's robots share one belief (default shared); only with `robots`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub team: Option<TeamParam>,
     /// Least Euclidean distance between start and source in uniform draws.
     #[serde(default)]
     pub min_start_distance: f64,
@@ -410,17 +528,19 @@ impl ScenarioParams {
             None => None,
         };
         let cell = |[x, y]: [usize; 2]| Cell::new(x, y);
+        let placement = |p: StartParam| match p {
+            StartParam::Cell(c) => Placement::Cell(cell(c)),
+            StartParam::Uniform => Placement::Uniform,
+            StartParam::Center => Placement::Center,
+        };
+        let (start, team) = self.starts()?;
         let mut builder = Scenario::new(Arc::new(model), Motion::new(self.connectivity, self.stay))
             .with_source(match self.source {
                 SourceParam::Cell(c) => SourcePlacement::Cell(cell(c)),
                 SourceParam::Uniform => SourcePlacement::Uniform,
                 SourceParam::Posterior => SourcePlacement::Posterior,
             })
-            .with_start(match self.start {
-                StartParam::Cell(c) => Placement::Cell(cell(c)),
-                StartParam::Uniform => Placement::Uniform,
-                StartParam::Center => Placement::Center,
-            })
+            .with_start(placement(start))
             .with_min_start_distance(self.min_start_distance)
             .with_move_time(self.move_time)
             .with_max_time(self.max_time)
@@ -441,6 +561,15 @@ impl ScenarioParams {
         if let Some(st) = source_terms {
             builder = builder.with_source_terms(st);
         }
+        if let Some((starts, mode)) = team {
+            builder = builder.with_team(Team {
+                starts: starts.into_iter().map(placement).collect(),
+                mode: match mode {
+                    TeamParam::Shared => TeamMode::Shared,
+                    TeamParam::Independent => TeamMode::Independent,
+                },
+            });
+        }
         let scenario = builder.validate().map_err(|e| match e {
             seek_sim::Error::Param(e) => Problem::in_table("scenario", TableError::from(e)),
             other => Problem::new("scenario", other.to_string()),
@@ -452,6 +581,37 @@ impl ScenarioParams {
             ..self.clone()
         };
         Ok((scenario, resolved))
+    }
+
+    /// The robot's start, and a team's starts and mode when `robots > 1` (SPEC section 14).
+    ///
+    /// # Errors
+    /// `robots = 0` or a start list of another length than `robots`.
+    #[allow(clippy::type_complexity, reason = "read once, where it is built")]
+    fn starts(&self) -> Result<(StartParam, Option<(Vec<StartParam>, TeamParam)>), Problem> {
+        let robots = self.robots.unwrap_or(1);
+        if robots == 0 {
+            return Err(Problem::new("scenario.robots", "must be >= 1, got 0"));
+        }
+        let list = match &self.start {
+            StartsParam::Every(one) => vec![*one; robots],
+            StartsParam::Each(list) if list.len() == robots => list.clone(),
+            StartsParam::Each(list) => {
+                return Err(Problem::new(
+                    "scenario.start",
+                    format!(
+                        "must be one start for every robot or a list of scenario.robots = {robots}, got a list of {}",
+                        list.len()
+                    ),
+                ));
+            }
+        };
+        // One robot is a team of one, shared or independent alike (the same search to the
+        // bit): a sweep over robots may keep its team key.
+        if robots == 1 {
+            return Ok((list[0], None));
+        }
+        Ok((list[0], Some((list, self.team.unwrap_or_default()))))
     }
 }
 
@@ -516,7 +676,7 @@ mod tests {
         let e = p.validate(&registry).unwrap_err();
         assert_eq!(e.key, "scenario.start");
         assert!(e.message.contains("11 x 9"), "{}", e.message);
-        p.start = StartParam::Center;
+        p.start = StartsParam::Every(StartParam::Center);
         p.field = toml::from_str("model = \"plume\"\ndiffusivity = -1.0").unwrap();
         let e = p.validate(&registry).unwrap_err();
         assert_eq!(
@@ -545,5 +705,73 @@ mod tests {
         p.sensor = ModelSpec::named("poisson");
         p.grid = [0, 3];
         assert_eq!(p.validate(&registry).unwrap_err().key, "scenario.grid");
+    }
+
+    #[test]
+    fn teams_parse_and_bad_teams_name_the_key() {
+        let registry = Registry::standard();
+        let team = |text: &str| params(&format!("grid = [11, 9]\nsource = [1, 1]\n{text}"));
+        let p = team("robots = 3\nstart = [[2, 2], \"center\", [8, 8]]\nteam = \"independent\"");
+        assert_eq!(
+            p.start,
+            StartsParam::Each(vec![
+                StartParam::Cell([2, 2]),
+                StartParam::Center,
+                StartParam::Cell([8, 8])
+            ])
+        );
+        let (s, resolved) = p.validate(&registry).unwrap();
+        let t = s.team().unwrap();
+        assert_eq!(t.mode, TeamMode::Independent);
+        assert_eq!(t.starts[1], Placement::Center);
+        assert_eq!(resolved.robots, Some(3));
+        let (s, _) = team("robots = 4\nstart = [5, 5]")
+            .validate(&registry)
+            .unwrap();
+        let t = s.team().unwrap();
+        assert_eq!((t.starts.len(), t.mode), (4, TeamMode::Shared));
+        assert_eq!(t.starts[3], Placement::Cell(Cell::new(5, 5)));
+        // One robot: no team, whatever the form of the start.
+        let (s, _) = team("start = [[5, 5]]").validate(&registry).unwrap();
+        assert!(s.team().is_none());
+        let error = |text: &str| {
+            let e = team(text).validate(&registry).unwrap_err();
+            (e.key, e.message)
+        };
+        let (key, message) = error("robots = 0");
+        assert_eq!(
+            (key.as_str(), message.as_str()),
+            ("scenario.robots", "must be >= 1, got 0")
+        );
+        let (key, message) = error("robots = 4\nstart = [[2, 2], [3, 3]]");
+        assert_eq!(key, "scenario.start");
+        assert!(
+            message.contains("robots = 4") && message.contains("list of 2"),
+            "{message}"
+        );
+        let (key, message) = error("robots = 2\nstart = [[2, 2], [30, 3]]");
+        assert_eq!(key, "scenario.start");
+        assert!(
+            message.contains("[30, 3]") && message.contains("11 x 9"),
+            "{message}"
+        );
+        let (key, message) = error("robots = 2\nstart = [[2, 2], [1, 1]]");
+        assert_eq!(key, "scenario.source");
+        assert!(message.contains("robot 1"), "{message}");
+        let (s, _) = team("team = \"independent\"").validate(&registry).unwrap();
+        assert!(s.team().is_none(), "a team of one is one robot");
+        let bad = toml::from_str::<ScenarioParams>(
+            "grid = [5, 5]\nrobots = 2\nteam = \"together\"\n[field]\n[sensor]\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            bad.contains("together") && bad.contains("independent"),
+            "{bad}"
+        );
+        let mixed = toml::from_str::<ScenarioParams>(
+            "grid = [5, 5]\nstart = [1, [2, 2]]\n[field]\n[sensor]\n",
+        );
+        assert!(mixed.is_err());
     }
 }

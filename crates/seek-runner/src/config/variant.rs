@@ -142,6 +142,18 @@ pub(crate) fn build_variant(
     }
     let (scenario, resolved) = params.scenario.validate_in(registry, base)?;
     let policies = build_policies(&params.policies, registry)?;
+    if let Some(team) = scenario.team() {
+        if let Some(p) = policies.iter().find(|p| !p.policy.can_plan_team()) {
+            return Err(Problem::new(
+                format!("policies.{}.kind", p.name),
+                format!(
+                    "\"{}\" cannot decide for a team, got scenario.robots = {}",
+                    p.kind,
+                    team.starts.len()
+                ),
+            ));
+        }
+    }
     let variant = Variant {
         label: raw.label.clone(),
         episodes: params.episodes,

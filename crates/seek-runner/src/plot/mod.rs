@@ -8,6 +8,9 @@
 //! text is SVG text, drawn by the viewer's sans-serif font).
 
 pub(crate) mod png;
+mod scaling;
+
+pub use scaling::{ScalingLine, ScalingPanel, plot_scaling};
 
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -294,7 +297,7 @@ const COLOUR_BAR_WIDTH: u32 = 150;
 /// Draws the figure on `root`.
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    series: &[PlotSeries],
+    (series, offsets): (&[PlotSeries], &[(f64, f64)]),
     map: &FieldMap,
     title: &str,
     log_scale: bool,
@@ -357,9 +360,13 @@ fn draw<DB: DrawingBackend>(
         .map_err(plot_error)?;
 
     // Every line first, then every trace's measurement points over the lines.
-    for s in series {
+    let at = |c: Cell, (dx, dy): (f64, f64)| {
+        let (x, y) = centre(c);
+        (x + dx, y + dy)
+    };
+    for (s, &offset) in series.iter().zip(offsets) {
         let colour = s.colour;
-        let points: Vec<(f64, f64)> = s.trace.path.iter().map(|&c| centre(c)).collect();
+        let points: Vec<(f64, f64)> = s.trace.path.iter().map(|&c| at(c, offset)).collect();
         chart
             .draw_series(std::iter::once(PathElement::new(
                 points,
@@ -373,23 +380,28 @@ fn draw<DB: DrawingBackend>(
                     + Circle::new((12, 0), 4, colour.filled())
             });
     }
-    for s in series {
+    for (s, &offset) in series.iter().zip(offsets) {
         let colour = s.colour;
         chart
             .draw_series(s.trace.measurements.iter().map(|m| {
-                EmptyElement::at(centre(m.cell))
+                EmptyElement::at(at(m.cell, offset))
                     + Circle::new((0, 0), 4, colour.filled())
                     + Circle::new((0, 0), 4, WHITE.stroke_width(1))
             }))
             .map_err(plot_error)?;
     }
     let first = &series[0].trace;
+    let mut starts: Vec<Cell> = series
+        .iter()
+        .map(|s| s.trace.path.first().copied().unwrap_or(s.trace.start))
+        .collect();
+    starts.dedup();
     chart
-        .draw_series(std::iter::once(
-            EmptyElement::at(centre(first.start))
+        .draw_series(starts.into_iter().map(|start| {
+            EmptyElement::at(centre(start))
                 + Rectangle::new([(-8, -8), (8, 8)], BLACK.filled())
-                + Rectangle::new([(-8, -8), (8, 8)], WHITE.stroke_width(2)),
-        ))
+                + Rectangle::new([(-8, -8), (8, 8)], WHITE.stroke_width(2))
+        }))
         .map_err(plot_error)?
         .label("start")
         .legend(|(x, y)| {
@@ -606,6 +618,72 @@ fn quantile(p: &seek_sim::ParameterPosterior, q: f64) -> f64 {
     p.levels[p.levels.len() - 1]
 }
 
+/// A neutral colour for reference lines.
+pub const GREY: RGBColor = RGBColor(140, 140, 140);
+
+/// The colours of a team's robots when one trace is drawn: the palette, then two more, so
+/// that eight robots are told apart.
+const ROBOT_COLOURS: [RGBColor; 8] = [
+    PALETTE[0],
+    PALETTE[1],
+    PALETTE[2],
+    PALETTE[3],
+    PALETTE[4],
+    PALETTE[5],
+    RGBColor(120, 70, 20),
+    RGBColor(110, 110, 255),
+];
+
+/// The series with every team's trace split into one series per robot (SPEC section 14):
+/// its path, its measurements, a colour of its own (one trace: [`ROBOT_COLOURS`]; several:
+/// the palette from the series' colour on) and `robot N` in the legend.
+/// With each series its offset in cells: a team's robots are drawn a little apart, so that
+/// robots walking the same cells stay visible.
+fn robot_series(series: &[PlotSeries]) -> (Vec<PlotSeries>, Vec<(f64, f64)>) {
+    let mut out = Vec::new();
+    let mut offsets = Vec::new();
+    for s in series {
+        if s.trace.robot_paths.is_empty() {
+            out.push(s.clone());
+            offsets.push((0.0, 0.0));
+            continue;
+        }
+        let robots = s.trace.robot_paths.len();
+        for (r, path) in s.trace.robot_paths.iter().enumerate() {
+            // Spread over most of a cell, the first robot at one corner, the last at the other.
+            let shift = if robots > 1 {
+                0.9 * (r as f64 / (robots as f64 - 1.0) - 0.5)
+            } else {
+                0.0
+            };
+            offsets.push((shift, -shift));
+            let mut trace = s.trace.clone();
+            trace.path.clone_from(path);
+            trace.measurements.retain(|m| m.robot == Some(r));
+            trace.robot_paths.clear();
+            let colour = if series.len() == 1 {
+                ROBOT_COLOURS[r % ROBOT_COLOURS.len()]
+            } else if r == 0 {
+                s.colour
+            } else {
+                PALETTE
+                    [(r + PALETTE.iter().position(|&c| c == s.colour).unwrap_or(0)) % PALETTE.len()]
+            };
+            let label = if series.len() == 1 {
+                format!("robot {r}")
+            } else {
+                format!("{} robot {r}", s.label)
+            };
+            out.push(PlotSeries {
+                trace,
+                label,
+                colour,
+            });
+        }
+    }
+    (out, offsets)
+}
+
 /// Draws `series` over the field of the first one's source into `PREFIX.svg` and
 /// `PREFIX.png` (the suffixes appended to `prefix`); returns the two paths. The field is
 /// built again from the trace by the `registry` entry it names.
@@ -639,6 +717,9 @@ pub fn plot_traces(
             )));
         }
     }
+    // A team's trace is drawn robot by robot, each in its own colour.
+    let (expanded, offsets) = robot_series(series);
+    let series = expanded.as_slice();
     register_fonts();
     let map = FieldMap::new(&first.trace, registry, options.log_scale)?;
     let title = options
@@ -668,7 +749,7 @@ pub fn plot_traces(
         let root = SVGBackend::new(&svg, (width, height)).into_drawing_area();
         draw(
             &root,
-            series,
+            (series, &offsets),
             &map,
             &title,
             options.log_scale,
@@ -681,7 +762,7 @@ pub fn plot_traces(
         let root = backend.into_drawing_area();
         draw(
             &root,
-            series,
+            (series, &offsets),
             &map,
             &title,
             options.log_scale,
