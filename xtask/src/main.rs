@@ -10,6 +10,7 @@
 //! cargo xtask reproduce [--check]             all three but the extended table
 //! cargo xtask robustness [--quick] [--check]  docs/results/robustness{,-quick}.{md,csv}
 //! cargo xtask source-term [--quick] [--check] docs/results/source-term{,-quick}.{md,csv}
+//! cargo xtask teams [--check]                 docs/results/teams.{md,csv}, teams-*.{svg,png}
 //! cargo xtask slurm-check                     docs/running-at-scale.md on a one-node Slurm
 //! cargo xtask fuzz [--time S] [--target T]... the libFuzzer targets of fuzz/, S seconds each
 //! cargo xtask portable [--cpu NAME] [--seek PATH]
@@ -38,6 +39,7 @@ mod slurm;
 mod soak;
 mod source_term;
 mod table1;
+mod teams;
 
 fn main() {
     if let Err(e) = run() {
@@ -46,7 +48,7 @@ fn main() {
     }
 }
 
-const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce | robustness [--quick] | source-term [--quick] | package> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]\n       cargo xtask soak [--cases N] [--seeds S,S,...] [--random K] [--debug]";
+const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce | robustness [--quick] | source-term [--quick] | teams | package> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]\n       cargo xtask soak [--cases N] [--seeds S,S,...] [--random K] [--debug]";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -92,6 +94,7 @@ fn run() -> Result<()> {
         "isotropic" => isotropic::isotropic(&ws)?,
         "robustness" => robustness::robustness(&ws, quick, check)?,
         "source-term" => source_term::source_term(&ws, quick, check)?,
+        "teams" => teams::teams(&ws, check)?,
         "reproduce" => {
             ensure!(
                 !extended,
