@@ -188,3 +188,41 @@ def test_estimated_source_parameters_come_back_with_the_records(root: Path) -> N
     bad["sweep"]["scenario"][0]["field"]["release_rate"]["min"] = 0.0
     with pytest.raises(seek.ConfigError, match=r"release_rate\.min"):
         seek.check(bad)
+
+
+def test_a_team_runs_and_reports_its_rounds(root: Path) -> None:
+    # configs/teams.toml (SPEC section 14) on a smaller grid: a shared team of three and an
+    # independent one, two episodes each; one robot keeps its records without team keys.
+    document = tomllib.loads((root / "configs" / "teams.toml").read_text())
+    document["scenario"].update(grid=[31, 31], max_time=3000.0)
+    document["policies"] = {"er": {"kind": "expected-rate"}}
+    document["sweep"]["scenario"] = [
+        {"label": "one", "source": [5, 25], "start": [25, 5]},
+        {"label": "shared", "robots": 3, "team": "shared", "source": [5, 25], "start": [25, 5]},
+        {
+            "label": "independent",
+            "robots": 3,
+            "team": "independent",
+            "source": [5, 25],
+            "start": [[25, 5], [25, 6], "center"],
+        },
+    ]
+    records = seek.run(document, episodes=2)
+    by_label = {label: [r for r in records if r["scenario"] == label] for label in ("one", "shared", "independent")}
+    assert all("rounds" not in r and "robots" not in r for r in by_label["one"])
+    for label in ("shared", "independent"):
+        assert len(by_label[label]) == 2
+        for r in by_label[label]:
+            assert r["robots"] == 3 and r["rounds"] >= 1
+            assert r["measurements"] >= r["rounds"]
+    for r in by_label["shared"]:
+        assert r["measurements"] == 3 * r["rounds"] or not r["found"]
+    bad = dict(document)
+    bad["scenario"] = dict(document["scenario"], robots=0)
+    bad.pop("sweep")
+    with pytest.raises(seek.ConfigError, match=r"scenario\.robots"):
+        seek.check(bad)
+    team = dict(bad)
+    team["scenario"] = dict(document["scenario"], robots=2, source=[5, 25], start=[25, 5])
+    with pytest.raises(seek.SeekError, match=r"robots"):
+        seek.Episode(team)
