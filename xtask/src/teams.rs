@@ -59,7 +59,10 @@ fn met(ok: bool) -> &'static str {
 /// The least-squares slope of `log t` against `log n`: the exponent `b` of `t ~ n^-b`
 /// (1 for the `1/n` ideal, 1/2 for `1/sqrt(n)`).
 fn exponent(points: &[(f64, f64)]) -> f64 {
-    let logs: Vec<(f64, f64)> = points.iter().map(|&(n, t)| (math::ln(n), math::ln(t))).collect();
+    let logs: Vec<(f64, f64)> = points
+        .iter()
+        .map(|&(n, t)| (math::ln(n), math::ln(t)))
+        .collect();
     let k = logs.len() as f64;
     let (mx, my) = (
         logs.iter().map(|p| p.0).sum::<f64>() / k,
