@@ -10,11 +10,12 @@ use rand::{Rng, RngExt};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use seek_bayes::{JointPosterior, ObservationModel, Posterior, SourceTermModel};
+use seek_bayes::{JointPosterior, Posterior};
 use seek_core::{Cell, VisitCounts};
 use seek_policy::{Plan, Policy, SearchState, SourceTerms};
 
-use crate::initial::positive_first_hit_distribution;
+use crate::initial::{positive_first_hit, positive_sample};
+pub use crate::observer::Observer;
 use crate::scenario::{InitialMeasurement, Scenario};
 use crate::seeds::EpisodeSeeds;
 use crate::world::{Picture, SourceValues, WorldRun};
@@ -81,55 +82,6 @@ pub struct EpisodeResult {
 fn is_false(b: &bool) -> bool {
     !*b
 }
-
-/// Watches an episode as it unfolds (traces, plots, progress); every hook is optional.
-pub trait Observer {
-    /// The episode is placed; `posterior` is the prior.
-    fn on_start(&mut self, _start: Cell, _source: Cell, _posterior: &Posterior) {}
-    /// A measurement `z` was taken at `cell` and the posterior updated with it.
-    fn on_measurement(&mut self, _time: f64, _cell: Cell, _z: u32, _posterior: &Posterior) {}
-    /// The policy returned a plan.
-    fn on_plan(&mut self, _plan: &Plan) {}
-    /// The robot stepped into `cell`.
-    fn on_step(&mut self, _time: f64, _cell: Cell, _found: bool) {}
-    /// A visit to `cell` did not find the source, and the search-theory update took its
-    /// probability from `prior` to `posterior.prob(cell)`.
-    fn on_absence(&mut self, _cell: Cell, _prior: f64, _posterior: &Posterior) {}
-    /// With unknown source parameters (SPEC section 13): the belief over cells and levels
-    /// after the measurement just reported to [`Observer::on_measurement`].
-    fn on_source_terms(&mut self, _time: f64, _model: &SourceTermModel, _belief: &JointPosterior) {}
-
-    /// A team's episode is placed (SPEC section 14): every robot's start. The default
-    /// reports robot 0's to [`Observer::on_start`].
-    fn on_team_start(&mut self, starts: &[Cell], source: Cell, posterior: &Posterior) {
-        self.on_start(starts[0], source, posterior);
-    }
-    /// Robot `robot` of a team took the measurement `z` at `cell`; `posterior` is the
-    /// belief it went into. The default reports it to [`Observer::on_measurement`].
-    fn on_robot_measurement(
-        &mut self,
-        time: f64,
-        _robot: usize,
-        cell: Cell,
-        z: u32,
-        posterior: &Posterior,
-    ) {
-        self.on_measurement(time, cell, z, posterior);
-    }
-    /// Robot `robot` of a team was given `plan`. The default reports it to
-    /// [`Observer::on_plan`].
-    fn on_robot_plan(&mut self, _robot: usize, plan: &Plan) {
-        self.on_plan(plan);
-    }
-    /// Robot `robot` of a team stepped into `cell`. The default reports it to
-    /// [`Observer::on_step`].
-    fn on_robot_step(&mut self, time: f64, _robot: usize, cell: Cell, found: bool) {
-        self.on_step(time, cell, found);
-    }
-}
-
-/// The observer that watches nothing.
-impl Observer for () {}
 
 /// Runs one episode of `policy` in `scenario` with the streams of `seeds`.
 ///
@@ -678,59 +630,4 @@ pub(crate) fn search_state<'a>(
         measurements_taken: measurements,
         source_terms,
     }
-}
-
-/// Draws the first measurement conditioned on `z >= 1` from `p(z | rate)`.
-///
-/// # Errors
-/// [`Error::Episode`] when no hit is possible at `rate` (a source placed where the start
-/// cannot sense it, so "positive" cannot be honoured).
-pub(crate) fn positive_sample(
-    model: &ObservationModel,
-    rate: f64,
-    rng: &mut dyn Rng,
-) -> Result<u32> {
-    let sensor = model.sensor();
-    let n = model.outcome_count().max(2);
-    let weights: Vec<f64> = (1..n).map(|z| sensor.likelihood(z, rate)).collect();
-    categorical(&weights, rng)
-        .map(|i| i as u32 + 1)
-        .ok_or_else(|| {
-            Error::Episode(format!(
-                "scenario.initial_measurement = \"positive\": no hit is possible at the start (rate {rate} at the source's distance)"
-            ))
-        })
-}
-
-/// The first measurement of SPEC section 10, conditioned on a hit in an unbounded plane.
-///
-/// # Errors
-/// [`Error::Episode`] when the field gives no hit at any distance.
-fn positive_first_hit(scenario: &Scenario, rng: &mut dyn Rng) -> Result<u32> {
-    positive_first_hit_distribution(&scenario.model)
-        .and_then(|p| categorical(&p, rng))
-        .map(|h| h as u32)
-        .ok_or_else(|| {
-            Error::Episode(
-                "scenario.initial_measurement = \"positive\": the field gives no hit at any distance"
-                    .into(),
-            )
-        })
-}
-
-/// Index drawn with probability proportional to `weights` (inverse CDF); `None` if all zero.
-fn categorical(weights: &[f64], rng: &mut dyn Rng) -> Option<usize> {
-    let total: f64 = weights.iter().sum();
-    if !(total > 0.0) {
-        return None;
-    }
-    let u = rng.random::<f64>() * total;
-    let mut acc = 0.0;
-    for (i, &w) in weights.iter().enumerate() {
-        acc += w;
-        if acc > u {
-            return Some(i);
-        }
-    }
-    weights.iter().rposition(|&w| w > 0.0)
 }

@@ -65,6 +65,7 @@ mod episode;
 mod error;
 pub mod frame;
 mod initial;
+mod observer;
 mod scenario;
 mod seeds;
 mod team;

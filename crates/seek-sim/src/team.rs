@@ -29,9 +29,9 @@ use seek_bayes::{JointPosterior, Posterior};
 use seek_core::{Cell, VisitCounts};
 use seek_policy::{Plan, Policy, SearchState, cut_to_shortest};
 
-use crate::episode::{
-    Episode, EpisodeResult, Observer, Status, positive_sample, search_state, source_term_results,
-};
+use crate::episode::{Episode, EpisodeResult, Status, search_state, source_term_results};
+use crate::initial::positive_sample;
+use crate::observer::Observer;
 use crate::scenario::{InitialMeasurement, Scenario, Team, TeamMode};
 use crate::seeds::{EpisodeSeeds, stream_seed};
 use crate::world::WorldRun;

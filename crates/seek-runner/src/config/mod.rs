@@ -13,12 +13,15 @@
 //! | `document.rs` | the text with its spans: the line of a key |
 //! | `sweep.rs` | `[sweep]` expanded into labelled variants |
 //! | `scenario.rs`, `model.rs` | `[scenario]` and its model tables, built into a `Scenario` |
+//! | `placement.rs` | where the source and the robots are (cells, words, a team's starts) |
+//! | `prior.rs` | priors on field keys (SPEC section 13) |
 //! | `variant.rs` | one variant deserialised and built, policies included |
 //! | `problem.rs`, `locate.rs` | a refused key, and where it is written |
 
 mod document;
 mod locate;
 mod model;
+mod placement;
 pub(crate) mod prior;
 mod problem;
 pub(crate) mod scenario;

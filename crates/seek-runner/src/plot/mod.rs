@@ -5,10 +5,18 @@
 //! coloured line with its measurement points marked, and the start and the source are
 //! marked. Text is drawn with DejaVu Sans embedded in the binary (no system fonts), so the
 //! PNG is the same on every machine; the SVG embeds the colour map as one PNG image (its
-//! text is SVG text, drawn by the viewer's sans-serif font).
+//! text is SVG text, drawn by the viewer's sans-serif font). A team's trace is drawn robot by
+//! robot (`robots.rs`), estimated source parameters in a strip under the map
+//! (`parameters.rs`); `scaling.rs` draws log-log scaling panels (the teams table's figure).
 
+mod parameters;
 pub(crate) mod png;
+mod robots;
 mod scaling;
+
+use parameters::{PANEL_HEIGHT, draw_source_terms, has_source_terms};
+pub use robots::GREY;
+use robots::robot_series;
 
 pub use scaling::{ScalingLine, ScalingPanel, plot_scaling};
 
@@ -492,196 +500,6 @@ fn draw<DB: DrawingBackend>(
         .map_err(plot_error)?;
     root.present().map_err(plot_error)?;
     Ok(())
-}
-
-/// Height of the strip of the source parameters' posterior (SPEC section 13), pixels.
-const PANEL_HEIGHT: u32 = 300;
-
-fn has_source_terms(series: &[PlotSeries]) -> bool {
-    series.iter().any(|s| {
-        s.trace
-            .events
-            .iter()
-            .any(|e| matches!(e, seek_sim::TraceEvent::SourceTerms { .. }))
-    })
-}
-
-/// The posterior mean of each estimated parameter over time, one panel per parameter, with
-/// its 5-95% range over the levels and the world's value dashed.
-fn draw_source_terms<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    series: &[PlotSeries],
-) -> Result<()> {
-    let panels = area.split_evenly((1, 2));
-    for (panel, wind) in panels.iter().zip([false, true]) {
-        let mut lines = Vec::new();
-        let mut levels: Option<(f64, f64)> = None;
-        for s in series {
-            let mut points = Vec::new();
-            for e in &s.trace.events {
-                if let seek_sim::TraceEvent::SourceTerms {
-                    time,
-                    release_rate,
-                    wind_angle,
-                } = e
-                {
-                    let p = if wind { wind_angle } else { release_rate };
-                    if let Some(p) = p {
-                        let (lo, hi) = (p.levels[0], p.levels[p.levels.len() - 1]);
-                        levels = Some((lo, hi));
-                        points.push((*time, p.mean, quantile(p, 0.05), quantile(p, 0.95)));
-                    }
-                }
-            }
-            let truth = if wind {
-                s.trace.result.wind_angle_true
-            } else {
-                s.trace.result.release_rate_true
-            };
-            lines.push((s.colour, points, truth));
-        }
-        let Some((lo, hi)) = levels else { continue };
-        let t_end = lines
-            .iter()
-            .flat_map(|(_, p, _)| p.iter().map(|q| q.0))
-            .fold(1.0_f64, f64::max);
-        let (name, log) = if wind {
-            ("wind angle (rad)", false)
-        } else {
-            ("release rate", true)
-        };
-        let mut chart = ChartBuilder::on(panel)
-            .margin(12)
-            .x_label_area_size(48)
-            .y_label_area_size(64)
-            .build_cartesian_2d(
-                0.0..t_end,
-                if log {
-                    math::log10(lo)..math::log10(hi)
-                } else {
-                    lo..hi
-                },
-            )
-            .map_err(plot_error)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("time (s)")
-            .y_desc(if log { "log10 release rate" } else { name })
-            .axis_desc_style(("sans-serif", 18))
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(plot_error)?;
-        let y = |v: f64| if log { math::log10(v) } else { v };
-        for (colour, points, truth) in &lines {
-            let band: Vec<(f64, f64)> = points
-                .iter()
-                .map(|p| (p.0, y(p.3)))
-                .chain(points.iter().rev().map(|p| (p.0, y(p.2))))
-                .collect();
-            chart
-                .draw_series(std::iter::once(Polygon::new(
-                    band,
-                    colour.mix(0.2).filled(),
-                )))
-                .map_err(plot_error)?;
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    points.iter().map(|p| (p.0, y(p.1))).collect::<Vec<_>>(),
-                    colour.stroke_width(2),
-                )))
-                .map_err(plot_error)?;
-            if let Some(t) = truth {
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        [(0.0, y(*t)), (t_end, y(*t))],
-                        6,
-                        4,
-                        BLACK.stroke_width(2),
-                    ))
-                    .map_err(plot_error)?;
-            }
-        }
-    }
-    Ok(())
-}
-
-/// The smallest level whose cumulative posterior reaches `q`.
-fn quantile(p: &seek_sim::ParameterPosterior, q: f64) -> f64 {
-    let mut acc = 0.0;
-    for (&v, &w) in p.levels.iter().zip(&p.probs) {
-        acc += w;
-        if acc >= q {
-            return v;
-        }
-    }
-    p.levels[p.levels.len() - 1]
-}
-
-/// A neutral colour for reference lines.
-pub const GREY: RGBColor = RGBColor(140, 140, 140);
-
-/// The colours of a team's robots when one trace is drawn: the palette, then two more, so
-/// that eight robots are told apart.
-const ROBOT_COLOURS: [RGBColor; 8] = [
-    PALETTE[0],
-    PALETTE[1],
-    PALETTE[2],
-    PALETTE[3],
-    PALETTE[4],
-    PALETTE[5],
-    RGBColor(120, 70, 20),
-    RGBColor(110, 110, 255),
-];
-
-/// The series with every team's trace split into one series per robot (SPEC section 14):
-/// its path, its measurements, a colour of its own (one trace: [`ROBOT_COLOURS`]; several:
-/// the palette from the series' colour on) and `robot N` in the legend.
-/// With each series its offset in cells: a team's robots are drawn a little apart, so that
-/// robots walking the same cells stay visible.
-fn robot_series(series: &[PlotSeries]) -> (Vec<PlotSeries>, Vec<(f64, f64)>) {
-    let mut out = Vec::new();
-    let mut offsets = Vec::new();
-    for s in series {
-        if s.trace.robot_paths.is_empty() {
-            out.push(s.clone());
-            offsets.push((0.0, 0.0));
-            continue;
-        }
-        let robots = s.trace.robot_paths.len();
-        for (r, path) in s.trace.robot_paths.iter().enumerate() {
-            // Spread over most of a cell, the first robot at one corner, the last at the other.
-            let shift = if robots > 1 {
-                0.9 * (r as f64 / (robots as f64 - 1.0) - 0.5)
-            } else {
-                0.0
-            };
-            offsets.push((shift, -shift));
-            let mut trace = s.trace.clone();
-            trace.path.clone_from(path);
-            trace.measurements.retain(|m| m.robot == Some(r));
-            trace.robot_paths.clear();
-            let colour = if series.len() == 1 {
-                ROBOT_COLOURS[r % ROBOT_COLOURS.len()]
-            } else if r == 0 {
-                s.colour
-            } else {
-                PALETTE
-                    [(r + PALETTE.iter().position(|&c| c == s.colour).unwrap_or(0)) % PALETTE.len()]
-            };
-            let label = if series.len() == 1 {
-                format!("robot {r}")
-            } else {
-                format!("{} robot {r}", s.label)
-            };
-            out.push(PlotSeries {
-                trace,
-                label,
-                colour,
-            });
-        }
-    }
-    (out, offsets)
 }
 
 /// Draws `series` over the field of the first one's source into `PREFIX.svg` and
