@@ -17,7 +17,7 @@
 //! counted, which the single-robot solver solves exactly; each response that improves it
 //! raises `J` (a potential game), so iterating the responses ends.
 //!
-//! [`BlmpcPolicy::plan_team`] starts from the sequential plan (robot 1 alone, robot 2 given
+//! `BlmpcPolicy::plan_team` ([`seek_policy::Policy::plan_team`]) starts from the sequential plan (robot 1 alone, robot 2 given
 //! robot 1, ...) and then lets each robot in turn respond to all the others, at most
 //! [`TEAM_PASSES`] rounds, keeping a response only when it is strictly better. The result is
 //! a plan no single robot can improve alone (when the passes converge), not necessarily the

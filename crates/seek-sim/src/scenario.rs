@@ -136,7 +136,7 @@ impl Scenario {
         }
     }
 
-    /// The team of robots, if more than the one robot of [`Scenario::start`] search.
+    /// The team of robots, if more than one robot searches (SPEC section 14).
     #[must_use]
     pub fn team(&self) -> Option<&Team> {
         self.team.as_ref()
