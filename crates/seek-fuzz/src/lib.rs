@@ -216,7 +216,9 @@ impl Odd {
 }
 
 const TOP: [&str; 4] = ["name", "episodes", "seed", "colour"];
-const SCENARIO: [&str; 13] = [
+const SCENARIO: [&str; 15] = [
+    "robots",
+    "team",
     "grid",
     "source",
     "start",
@@ -265,7 +267,9 @@ const POLICY: [&str; 10] = [
     "tie_tolerance",
     "beta",
 ];
-const SWEEP: [&str; 6] = [
+const SWEEP: [&str; 8] = [
+    "scenario.robots",
+    "scenario.team",
     "scenario.field.wind",
     "scenario.grid",
     "scenario.start",

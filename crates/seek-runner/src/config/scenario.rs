@@ -39,6 +39,10 @@ mod defaults {
     }
 }
 
+/// The largest team a configuration may ask for: each round plans and updates once per robot,
+/// and a team of a billion robots would lay out a billion starts before the first episode.
+pub(crate) const MAX_ROBOTS: usize = 256;
+
 /// The `[scenario]` table (SPEC sections 9 and 10). Defaults are SPEC section 1's; only
 /// `grid` is required.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -365,6 +369,12 @@ impl ScenarioParams {
         let robots = self.robots.unwrap_or(1);
         if robots == 0 {
             return Err(Problem::new("scenario.robots", "must be >= 1, got 0"));
+        }
+        if robots > MAX_ROBOTS {
+            return Err(Problem::new(
+                "scenario.robots",
+                format!("must be <= {MAX_ROBOTS}, got {robots}"),
+            ));
         }
         let list = match &self.start {
             StartsParam::Every(one) => vec![*one; robots],
