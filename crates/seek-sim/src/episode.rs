@@ -489,21 +489,14 @@ impl Episode {
                 return Ok(());
             }
             let prior = self.posterior.prob(next);
-            let absence = match (&mut self.joint, &self.scenario.source_terms) {
-                (Some(joint), Some(_)) => joint.observe_absence(next, detection).map(|()| {
-                    self.posterior.clone_from(joint.marginal());
-                }),
-                _ => self.posterior.observe_absence(next, detection),
-            };
-            match absence {
-                Ok(()) => {}
-                Err(seek_bayes::Error::Contradiction { .. })
-                    if !self.scenario.world.is_model_itself() =>
-                {
-                    self.status = Status::Contradicted;
-                    return Ok(());
-                }
-                Err(e) => return Err(e.into()),
+            if !observe_absence(
+                &self.scenario,
+                &mut self.posterior,
+                self.joint.as_mut(),
+                next,
+            )? {
+                self.status = Status::Contradicted;
+                return Ok(());
             }
             observer.on_absence(next, prior, &self.posterior);
             if self.elapsed >= max_time || self.steps >= max_steps {
@@ -525,20 +518,13 @@ impl Episode {
     fn measure(&mut self, z: u32, observer: &mut dyn Observer) -> Result<()> {
         self.measurements += 1;
         self.elapsed += self.scenario.costs.measurement_time;
-        match (&mut self.joint, &self.scenario.source_terms) {
-            (Some(joint), Some(model)) => {
-                joint.update_tempered(model, self.robot, z, self.scenario.temper)?;
-                self.posterior.clone_from(joint.marginal());
-            }
-            _ => {
-                self.posterior.update_tempered(
-                    self.scenario.model.as_ref(),
-                    self.robot,
-                    z,
-                    self.scenario.temper,
-                )?;
-            }
-        }
+        update_belief(
+            &self.scenario,
+            &mut self.posterior,
+            self.joint.as_mut(),
+            self.robot,
+            z,
+        )?;
         observer.on_measurement(self.elapsed, self.robot, z, &self.posterior);
         if let (Some(joint), Some(model)) = (&self.joint, &self.scenario.source_terms) {
             observer.on_source_terms(self.elapsed, model, joint);
@@ -547,6 +533,55 @@ impl Episode {
             self.status = Status::OutOfTime;
         }
         Ok(())
+    }
+}
+
+/// Eq. (9) for the measurement `z` at `cell`, tempered by the scenario's exponent: on the
+/// joint belief over cells and levels (then `posterior` is its new location marginal) when
+/// the source parameters are unknown, on `posterior` otherwise.
+pub(crate) fn update_belief(
+    scenario: &Scenario,
+    posterior: &mut Posterior,
+    joint: Option<&mut JointPosterior>,
+    cell: Cell,
+    z: u32,
+) -> Result<()> {
+    match (joint, &scenario.source_terms) {
+        (Some(joint), Some(model)) => {
+            joint.update_tempered(model, cell, z, scenario.temper)?;
+            posterior.clone_from(joint.marginal());
+        }
+        _ => {
+            posterior.update_tempered(scenario.model.as_ref(), cell, z, scenario.temper)?;
+        }
+    }
+    Ok(())
+}
+
+/// The search-theory update after a visit of `cell` that did not find the source (with the
+/// scenario's `detection`), on the joint belief and its marginal or on `posterior`.
+/// `Ok(false)`: the belief was certain of `cell`, so the update is a contradiction, which
+/// in a world apart from the model ends the episode (not found); in the model's own world
+/// it is an error.
+pub(crate) fn observe_absence(
+    scenario: &Scenario,
+    posterior: &mut Posterior,
+    joint: Option<&mut JointPosterior>,
+    cell: Cell,
+) -> Result<bool> {
+    let detection = scenario.detection;
+    let absence = match (joint, &scenario.source_terms) {
+        (Some(joint), Some(_)) => joint
+            .observe_absence(cell, detection)
+            .map(|()| posterior.clone_from(joint.marginal())),
+        _ => posterior.observe_absence(cell, detection),
+    };
+    match absence {
+        Ok(()) => Ok(true),
+        Err(seek_bayes::Error::Contradiction { .. }) if !scenario.world.is_model_itself() => {
+            Ok(false)
+        }
+        Err(e) => Err(e.into()),
     }
 }
 

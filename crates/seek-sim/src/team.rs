@@ -29,7 +29,10 @@ use seek_bayes::{JointPosterior, Posterior};
 use seek_core::{Cell, VisitCounts};
 use seek_policy::{Plan, Policy, SearchState, cut_to_shortest};
 
-use crate::episode::{Episode, EpisodeResult, Status, search_state, source_term_results};
+use crate::episode::{
+    Episode, EpisodeResult, Status, observe_absence, search_state, source_term_results,
+    update_belief,
+};
 use crate::initial::positive_sample;
 use crate::observer::Observer;
 use crate::scenario::{InitialMeasurement, Scenario, Team, TeamMode};
@@ -146,22 +149,14 @@ impl SharedTeam {
         self.rounds += 1;
         self.measurements += zs.len();
         self.elapsed += self.scenario.costs.measurement_time;
-        let temper = self.scenario.temper;
         for (r, (&cell, &z)) in self.robots.iter().zip(zs).enumerate() {
-            match (&mut self.joint, &self.scenario.source_terms) {
-                (Some(joint), Some(model)) => {
-                    joint.update_tempered(model, cell, z, temper)?;
-                    self.posterior.clone_from(joint.marginal());
-                }
-                _ => {
-                    self.posterior.update_tempered(
-                        self.scenario.model.as_ref(),
-                        cell,
-                        z,
-                        temper,
-                    )?;
-                }
-            }
+            update_belief(
+                &self.scenario,
+                &mut self.posterior,
+                self.joint.as_mut(),
+                cell,
+                z,
+            )?;
             observer.on_robot_measurement(self.elapsed, r, cell, z, &self.posterior);
         }
         if let (Some(joint), Some(model)) = (&self.joint, &self.scenario.source_terms) {
@@ -260,21 +255,14 @@ impl SharedTeam {
                     return Ok(false);
                 }
                 let prior = self.posterior.prob(next);
-                let absence = match (&mut self.joint, &self.scenario.source_terms) {
-                    (Some(joint), Some(_)) => joint.observe_absence(next, detection).map(|()| {
-                        self.posterior.clone_from(joint.marginal());
-                    }),
-                    _ => self.posterior.observe_absence(next, detection),
-                };
-                match absence {
-                    Ok(()) => {}
-                    Err(seek_bayes::Error::Contradiction { .. })
-                        if !self.scenario.world.is_model_itself() =>
-                    {
-                        self.status = Status::Contradicted;
-                        return Ok(false);
-                    }
-                    Err(e) => return Err(e.into()),
+                if !observe_absence(
+                    &self.scenario,
+                    &mut self.posterior,
+                    self.joint.as_mut(),
+                    next,
+                )? {
+                    self.status = Status::Contradicted;
+                    return Ok(false);
                 }
                 observer.on_absence(next, prior, &self.posterior);
             }
