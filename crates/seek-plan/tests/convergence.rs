@@ -20,13 +20,21 @@ use seek_sim::{
 
 use common::{World, config, model};
 
+/// How concentrated the posterior must be for Lemma 3 ("for a large enough stage K") at the
+/// generator's sizes. Staying on theta* for its `m`-th visit earns `(1 - eps) alpha (1 -
+/// alpha)^(m - 1)`; with at most two earlier visits, the robot's own and a window of 20
+/// steps, `m <= 23`, so at least `0.5^23 = 1.2e-7` with the paper's `alpha = 0.5`. A step off
+/// theta* earns at most `alpha eps`. Below `1e-9` staying wins by a factor of over 200; at
+/// `1e-6` it need not ([`lemma3_fails_for_a_posterior_not_concentrated_enough`]).
+const EPS_MAX: f64 = 1e-9;
+
 prop_compose! {
-    /// A posterior that puts all but `eps` of its mass on theta*, the rest spread at random,
-    /// on a grid up to 15 x 15, with a random visit history.
+    /// A posterior that puts all but `eps <= EPS_MAX` of its mass on theta*, the rest spread
+    /// at random, on a grid up to 15 x 15, with a random visit history.
     fn concentrated()(w in 1usize..=15, h in 1usize..=15)
         (w in Just(w), h in Just(h), theta in (0..w, 0..h), robot in (0..w, 0..h),
          eight in any::<bool>(), sharp in any::<bool>(),
-         eps in prop_oneof![Just(0.0), Just(1e-9), 1e-9f64..1e-6],
+         eps in prop_oneof![Just(0.0), Just(EPS_MAX), 1e-15f64..EPS_MAX],
          spread in prop::collection::vec(0.0f64..1.0, w * h),
          history in prop::collection::vec(prop_oneof![3 => Just(0u32), 1 => 1u32..3], w * h),
          max_horizon in 1usize..=20)
@@ -78,7 +86,7 @@ fn shortest_path_then_stay(motion: Motion, from: Cell, theta: Cell, plan: &Plan)
 proptest! {
     #![proptest_config(config(128))]
 
-    /// Lemma 3: with `pi_k` (all but at most 1e-6 of it) on theta*, the optimal plan moves
+    /// Lemma 3: with `pi_k` (all but at most `EPS_MAX` of it) on theta*, the optimal plan moves
     /// one step closer to theta* at every step until it arrives, then stays, whatever the
     /// horizon (shorter or longer than the distance) and the visit history.
     #[test]
@@ -91,6 +99,41 @@ proptest! {
             "plan {:?} from {} to {}", plan.steps, world.robot, theta
         );
     }
+}
+
+/// Lemma 3 needs the stage to be late enough: on two cells, with the robot on theta* and a
+/// window of 20 steps, a posterior with `1e-6` off theta* makes a step off it worth more than
+/// a 20th visit of theta*, and the plan leaves (at its 19th step) and comes back. At
+/// `EPS_MAX` the same world's plan stays.
+#[test]
+fn lemma3_fails_for_a_posterior_not_concentrated_enough() {
+    let grid = Grid::new(2, 1).unwrap();
+    let theta = Cell::new(0, 0);
+    let world = |eps: f64| World {
+        model: model(grid, false),
+        motion: Motion::new(Connectivity::Four, true),
+        posterior: Posterior::from_weights(grid, &[1.0 - eps, eps]).unwrap(),
+        visits: {
+            let mut visits = VisitCounts::new(grid);
+            visits.visit(theta);
+            visits
+        },
+        robot: theta,
+    };
+    let policy = BlmpcParams {
+        max_horizon: 20,
+        ..BlmpcParams::default()
+    }
+    .validate()
+    .unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let loose = world(1e-6);
+    let plan = policy.plan(&loose.state(None), &mut rng).unwrap();
+    assert!(!shortest_path_then_stay(loose.motion, theta, theta, &plan));
+    assert_eq!(plan.steps[18], Cell::new(1, 0), "{:?}", plan.steps);
+    let tight = world(EPS_MAX);
+    let plan = policy.plan(&tight.state(None), &mut rng).unwrap();
+    assert!(shortest_path_then_stay(tight.motion, theta, theta, &plan));
 }
 
 /// The check bites: a posterior concentrated on a cell next to theta* (a wrong estimate)
