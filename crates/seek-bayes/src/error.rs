@@ -66,6 +66,9 @@ pub enum Error {
     /// A source-term model that cannot be built (SPEC section 13).
     #[error("source-term model: {0}")]
     SourceTerms(String),
+    /// A belief over several sources that cannot be built or updated (SPEC section 15).
+    #[error("sources: {0}")]
+    SourceSets(String),
     /// An operation that needs a translation-invariant field.
     #[error("the field is not translation invariant")]
     NotTranslationInvariant,

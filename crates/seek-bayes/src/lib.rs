@@ -57,6 +57,7 @@ mod kernels;
 mod map;
 mod model;
 mod posterior;
+mod source_sets;
 mod source_terms;
 mod table;
 
@@ -64,6 +65,9 @@ pub use error::{Error, Result, check_same_grid};
 pub use map::GridMap;
 pub use model::{MAX_MEAN_COUNT, OUTCOME_TAIL, ObservationModel};
 pub use posterior::Posterior;
+pub use source_sets::{
+    EXACT_SET_LIMIT, MAX_PARTICLES, MAX_SOURCES, MIN_PARTICLES, SetEstimator, SourceSetBelief,
+};
 pub use source_terms::{Axis, JointPosterior, MAX_LEVELS, SourceTermModel, TABLE_BUDGET};
 pub use table::{GridRows, OffsetTable};
 
