@@ -56,7 +56,7 @@ pub(super) struct Measurement {
 ///     Arc::new(PlumeParams::default().validate()?),
 ///     Arc::new(PoissonSensor::new(5.0)?),
 /// )?;
-/// let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+/// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
 /// let start = Cell::new(4, 4);
 /// let mut belief = SourceSetBelief::new(grid, 2, &[start], SetEstimator::Exact, &mut rng)?;
 /// assert_eq!(belief.sets(), 80 * 79 / 2);
