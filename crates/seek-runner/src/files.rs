@@ -313,6 +313,8 @@ mod tests {
             contradicted: false,
             robots: None,
             rounds: None,
+            sources: None,
+            sources_found: None,
         }
     }
 

@@ -186,6 +186,8 @@ mod tests {
             contradicted: false,
             robots: None,
             rounds: None,
+            sources: None,
+            sources_found: None,
         }
     }
 

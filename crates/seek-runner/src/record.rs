@@ -70,6 +70,12 @@ pub struct EpisodeRecord {
     /// A team's measurement rounds; absent for one robot.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rounds: Option<usize>,
+    /// Every true source with several (SPEC section 15), `source` the first; absent for one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sources: Option<Vec<Cell>>,
+    /// How many of several sources were found; absent for one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sources_found: Option<usize>,
 }
 
 impl EpisodeRecord {
@@ -107,6 +113,8 @@ impl EpisodeRecord {
             contradicted: r.contradicted,
             robots: r.robots,
             rounds: r.rounds,
+            sources: r.sources.clone(),
+            sources_found: r.sources_found,
         }
     }
 

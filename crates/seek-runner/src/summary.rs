@@ -99,6 +99,8 @@ pub struct SummaryRow {
     pub wind_angle_mean: Option<Stat>,
     /// A team's measurement rounds (SPEC section 14); `None` for one robot.
     pub rounds: Option<Stat>,
+    /// Sources found, with several (SPEC section 15); `None` for one.
+    pub sources_found: Option<Stat>,
 }
 
 /// The columns only some experiments have: the estimated source parameters (SPEC section
@@ -107,6 +109,7 @@ pub struct SummaryRow {
 struct Extras {
     source_terms: bool,
     rounds: bool,
+    sources_found: bool,
 }
 
 /// The summary of an experiment's episodes.
@@ -162,6 +165,12 @@ impl SummaryRow {
                     .filter_map(|r| r.rounds.map(|n| n as f64))
                     .collect::<Vec<_>>(),
             ),
+            sources_found: Stat::of(
+                &records
+                    .iter()
+                    .filter_map(|r| r.sources_found.map(|n| n as f64))
+                    .collect::<Vec<_>>(),
+            ),
         }
     }
 
@@ -202,6 +211,16 @@ impl SummaryRow {
             out.push((
                 "rounds_ci95".to_owned(),
                 Field::Number(self.rounds.and_then(|s| s.ci95)),
+            ));
+        }
+        if extras.sources_found {
+            out.push((
+                "sources_found_mean".to_owned(),
+                Field::Number(self.sources_found.map(|s| s.mean)),
+            ));
+            out.push((
+                "sources_found_ci95".to_owned(),
+                Field::Number(self.sources_found.and_then(|s| s.ci95)),
             ));
         }
         if extras.source_terms {
@@ -268,6 +287,7 @@ impl Summary {
         Extras {
             source_terms: self.rows.iter().any(SummaryRow::has_source_terms),
             rounds: self.rows.iter().any(|r| r.rounds.is_some()),
+            sources_found: self.rows.iter().any(|r| r.sources_found.is_some()),
         }
     }
 
@@ -347,11 +367,16 @@ impl Summary {
         if extras.rounds {
             out.push_str(" rounds |");
         }
+        if extras.sources_found {
+            out.push_str(" sources found |");
+        }
         if extra {
             out.push_str(" release rate (posterior mean) | wind angle (rad, posterior mean) |");
         }
         out.push_str("\n|---|---|---:|---:|---:|---:|---:|---:|---:|");
-        out.push_str(&"---:|".repeat(usize::from(extras.rounds) + 2 * usize::from(extra)));
+        out.push_str(&"---:|".repeat(
+            usize::from(extras.rounds) + usize::from(extras.sources_found) + 2 * usize::from(extra),
+        ));
         out.push('\n');
         for r in &self.rows {
             let found = r
@@ -372,6 +397,9 @@ impl Summary {
             );
             if extras.rounds {
                 let _ = write!(out, " {} |", pm(r.rounds, 1));
+            }
+            if extras.sources_found {
+                let _ = write!(out, " {} |", pm(r.sources_found, 2));
             }
             if extra {
                 let _ = write!(

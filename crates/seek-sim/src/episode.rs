@@ -73,6 +73,13 @@ pub struct EpisodeResult {
     /// A team's measurement rounds (every robot measures at once); absent for one robot.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rounds: Option<usize>,
+    /// The true sources with several (SPEC section 15); absent for one. `source` is then the
+    /// first, `found` whether every one was found and `search_time` the time of the last.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sources: Option<Vec<Cell>>,
+    /// How many of several sources were found; absent for one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sources_found: Option<usize>,
 }
 
 #[allow(
@@ -108,6 +115,9 @@ pub fn run_episode_observed(
 ) -> Result<EpisodeResult> {
     if let Some(team) = &scenario.team {
         return crate::team::run_team(scenario, team, policy, seeds, observer);
+    }
+    if let Some(sources) = &scenario.sources {
+        return crate::sources::run_sources(scenario, sources, policy, seeds, observer);
     }
     let mut episode = Episode::start_observed(scenario, seeds, observer)?;
     while !episode.is_done() {
@@ -213,6 +223,11 @@ impl Episode {
         if scenario.team.is_some() {
             return Err(Error::Episode(
                 "a team's episode runs with run_episode (scenario.robots > 1): Episode steps one robot".into(),
+            ));
+        }
+        if scenario.sources.is_some() {
+            return Err(Error::Episode(
+                "an episode with several sources runs with run_episode (scenario.sources > 1): Episode steps one source".into(),
             ));
         }
         let clock = Instant::now();
@@ -625,6 +640,8 @@ pub(crate) fn source_term_results(
         wind_angle_true,
         robots: None,
         rounds: None,
+        sources: None,
+        sources_found: None,
     }
 }
 

@@ -68,6 +68,7 @@ mod initial;
 mod observer;
 mod scenario;
 mod seeds;
+mod sources;
 mod team;
 mod trace;
 pub mod world;
@@ -77,7 +78,8 @@ pub use error::{Error, Result};
 pub use frame::CompactPosterior;
 pub use initial::positive_first_hit_distribution;
 pub use scenario::{
-    InitialMeasurement, Placement, Scenario, ScenarioBuilder, SourcePlacement, Team, TeamMode,
+    InitialMeasurement, Placement, Scenario, ScenarioBuilder, SourcePlacement, Sources, Team,
+    TeamMode,
 };
 pub use seeds::{EpisodeSeeds, stream_seed};
 pub use trace::{ParameterPosterior, Trace, TraceEvent, TraceRecorder};

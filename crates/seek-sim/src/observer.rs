@@ -21,6 +21,13 @@ pub trait Observer {
     /// after the measurement just reported to [`Observer::on_measurement`].
     fn on_source_terms(&mut self, _time: f64, _model: &SourceTermModel, _belief: &JointPosterior) {}
 
+    /// An episode with several sources is placed (SPEC section 15); `posterior` is the
+    /// occupancy marginal of the prior. The default reports the first source to
+    /// [`Observer::on_start`].
+    fn on_sources_start(&mut self, start: Cell, sources: &[Cell], posterior: &Posterior) {
+        self.on_start(start, sources[0], posterior);
+    }
+
     /// A team's episode is placed (SPEC section 14): every robot's start. The default
     /// reports robot 0's to [`Observer::on_start`].
     fn on_team_start(&mut self, starts: &[Cell], source: Cell, posterior: &Posterior) {

@@ -78,6 +78,12 @@ impl EpisodeSeeds {
     pub(crate) fn policy_rng(self) -> ChaCha8Rng {
         Self::rng(self.run, 2)
     }
+
+    /// The belief's own draws (the particle filter of several sources): a stream of its own,
+    /// so the others are those of an episode without one.
+    pub(crate) fn estimator_rng(self) -> ChaCha8Rng {
+        Self::rng(self.run, 4)
+    }
 }
 
 #[cfg(test)]

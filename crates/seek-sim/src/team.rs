@@ -287,6 +287,8 @@ impl SharedTeam {
             unproven_plans: self.unproven_plans,
             robots: Some(self.robots.len()),
             rounds: Some(self.rounds),
+            sources: None,
+            sources_found: None,
             ..source_term_results(
                 &self.scenario,
                 self.joint.as_ref(),
@@ -430,6 +432,8 @@ fn run_independent(
         unproven_plans: unproven,
         robots: Some(starts.len()),
         rounds: Some(rounds),
+        sources: None,
+        sources_found: None,
         ..result
     })
 }

@@ -118,6 +118,9 @@ pub struct Trace {
     /// A team's starts, robot by robot (SPEC section 14); empty for one robot.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub starts: Vec<Cell>,
+    /// Every true source with several (SPEC section 15), `source` the first; empty for one.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sources: Vec<Cell>,
     /// Grid width and height.
     pub grid: Option<[usize; 2]>,
     /// Events in order.
@@ -278,6 +281,11 @@ impl Observer for TraceRecorder {
 
     fn on_measurement(&mut self, time: f64, cell: Cell, z: u32, posterior: &Posterior) {
         self.record_measurement(time, None, cell, z, posterior);
+    }
+
+    fn on_sources_start(&mut self, start: Cell, sources: &[Cell], posterior: &Posterior) {
+        self.on_start(start, sources[0], posterior);
+        self.trace.sources = sources.to_vec();
     }
 
     fn on_team_start(&mut self, starts: &[Cell], source: Cell, posterior: &Posterior) {

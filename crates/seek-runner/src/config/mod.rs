@@ -34,7 +34,8 @@ use toml::Value;
 
 pub use model::ModelSpec;
 pub use scenario::{
-    InitialMeasurementParam, ScenarioParams, SourceParam, StartParam, StartsParam, TeamParam,
+    DEFAULT_PARTICLES, InitialMeasurementParam, ScenarioParams, SourceEstimatorParam, SourceParam,
+    StartParam, StartsParam, TeamParam,
 };
 
 use crate::experiment::Experiment;

@@ -8,7 +8,7 @@ use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::{Deserialize, Serialize, Serializer};
 
 /// Where the source is: `[x, y]`, `"uniform"` or `"posterior"` (`scenario.source`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub enum SourceParam {
     /// A given cell.
     Cell([usize; 2]),
@@ -17,6 +17,23 @@ pub enum SourceParam {
     Uniform,
     /// Drawn from the belief after the first measurement (SPEC section 10).
     Posterior,
+    /// The cells of several sources (SPEC section 15), `scenario.sources` of them.
+    List(Vec<[usize; 2]>),
+}
+
+/// How the belief over several sources is held (`scenario.source_estimator`, SPEC section
+/// 15).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SourceEstimatorParam {
+    /// Exact where the sets are few enough (`seek_bayes::EXACT_SET_LIMIT`), particles
+    /// otherwise.
+    #[default]
+    Auto,
+    /// Every set: refused beyond the limit.
+    Exact,
+    /// The resample-move particle filter (`scenario.particles`).
+    Particles,
 }
 
 /// Where the robot starts: `[x, y]`, `"uniform"` or `"center"` (`scenario.start`).
@@ -103,18 +120,75 @@ impl<'de> Visitor<'de> for CellOrWordVisitor {
     }
 }
 
+/// An element of a `scenario.source` list: a coordinate (the list is then one cell) or a
+/// cell (the list is one per source).
+enum SourceElement {
+    Coordinate(usize),
+    Cell([usize; 2]),
+}
+
+impl<'de> Deserialize<'de> for SourceElement {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct ElementVisitor;
+        impl<'de> Visitor<'de> for ElementVisitor {
+            type Value = SourceElement;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                write!(f, "a coordinate or a cell [x, y]")
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<SourceElement, E> {
+                usize::try_from(v)
+                    .map(SourceElement::Coordinate)
+                    .map_err(|_| E::invalid_value(de::Unexpected::Unsigned(v), &self))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<SourceElement, E> {
+                usize::try_from(v)
+                    .map(SourceElement::Coordinate)
+                    .map_err(|_| E::invalid_value(de::Unexpected::Signed(v), &self))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<SourceElement, A::Error> {
+                <[usize; 2]>::deserialize(de::value::SeqAccessDeserializer::new(seq))
+                    .map(SourceElement::Cell)
+            }
+        }
+        d.deserialize_any(ElementVisitor)
+    }
+}
+
 impl<'de> Deserialize<'de> for SourceParam {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        const WORDS: &str = "\"uniform\" or \"posterior\"";
-        match d.deserialize_any(CellOrWordVisitor(WORDS))? {
-            CellOrWord::Cell(c) => Ok(Self::Cell(c)),
-            CellOrWord::Word(w) if w == "uniform" => Ok(Self::Uniform),
-            CellOrWord::Word(w) if w == "posterior" => Ok(Self::Posterior),
-            CellOrWord::Word(w) => Err(de::Error::invalid_value(
-                de::Unexpected::Str(&w),
-                &CellOrWordVisitor(WORDS),
-            )),
+        struct SourceVisitor;
+        impl<'de> Visitor<'de> for SourceVisitor {
+            type Value = SourceParam;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                write!(
+                    f,
+                    "a cell [x, y], \"uniform\", \"posterior\" or a list of cells, one per source"
+                )
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<SourceParam, E> {
+                match v {
+                    "uniform" => Ok(SourceParam::Uniform),
+                    "posterior" => Ok(SourceParam::Posterior),
+                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
+                }
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<SourceParam, A::Error> {
+                let mut coordinates = Vec::new();
+                let mut cells = Vec::new();
+                while let Some(e) = seq.next_element::<SourceElement>()? {
+                    match e {
+                        SourceElement::Coordinate(c) => coordinates.push(c),
+                        SourceElement::Cell(c) => cells.push(c),
+                    }
+                }
+                match (coordinates.as_slice(), cells.is_empty()) {
+                    (&[x, y], true) => Ok(SourceParam::Cell([x, y])),
+                    ([], false) => Ok(SourceParam::List(cells)),
+                    _ => Err(de::Error::invalid_value(de::Unexpected::Seq, &self)),
+                }
+            }
         }
+        d.deserialize_any(SourceVisitor)
     }
 }
 
@@ -221,6 +295,7 @@ impl Serialize for SourceParam {
             Self::Cell(c) => c.serialize(s),
             Self::Uniform => s.serialize_str("uniform"),
             Self::Posterior => s.serialize_str("posterior"),
+            Self::List(cells) => cells.serialize(s),
         }
     }
 }

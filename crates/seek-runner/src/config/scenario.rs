@@ -5,18 +5,20 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
+use seek_bayes::{EXACT_SET_LIMIT, MAX_SOURCES, SetEstimator};
 use seek_bayes::{JointPosterior, ObservationModel, SourceTermModel};
 use seek_core::{Cell, Connectivity, Grid, Motion};
 use seek_field::Field;
 use seek_sim::{
-    InitialMeasurement, ModelWorld, Placement, Scenario, SourcePlacement, Team, TeamMode, World,
+    InitialMeasurement, ModelWorld, Placement, Scenario, SourcePlacement, Sources, Team, TeamMode,
+    World,
 };
 
 use toml::{Table, Value};
 
 use super::model::ModelSpec;
 pub use super::placement::{
-    InitialMeasurementParam, SourceParam, StartParam, StartsParam, TeamParam,
+    InitialMeasurementParam, SourceEstimatorParam, SourceParam, StartParam, StartsParam, TeamParam,
 };
 use super::prior::{FieldPriors, field_at};
 use super::problem::Problem;
@@ -43,6 +45,10 @@ mod defaults {
 /// and a team of a billion robots would lay out a billion starts before the first episode.
 pub(crate) const MAX_ROBOTS: usize = 256;
 
+/// The particle filter's default size for several sources: 4,000 sets (`docs/design.md`,
+/// "Several sources", for the cost and the check behind it).
+pub const DEFAULT_PARTICLES: usize = 4_000;
+
 /// The `[scenario]` table (SPEC sections 9 and 10). Defaults are SPEC section 1's; only
 /// `grid` is required.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -66,6 +72,16 @@ pub struct ScenarioParams {
     /// Whether a team's robots share one belief (default shared); only with `robots`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub team: Option<TeamParam>,
+    /// The number of sources (SPEC section 15); absent, one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sources: Option<usize>,
+    /// How the belief over several sources is held (default `auto`); only with `sources`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source_estimator: Option<SourceEstimatorParam>,
+    /// The particle filter's particles (default [`DEFAULT_PARTICLES`]); only with
+    /// `sources` and a filter.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub particles: Option<usize>,
     /// Least Euclidean distance between start and source in uniform draws.
     #[serde(default)]
     pub min_start_distance: f64,
@@ -311,11 +327,15 @@ impl ScenarioParams {
             StartParam::Center => Placement::Center,
         };
         let (start, team) = self.starts()?;
+        let sources = self.several_sources(grid)?;
         let mut builder = Scenario::new(Arc::new(model), Motion::new(self.connectivity, self.stay))
-            .with_source(match self.source {
-                SourceParam::Cell(c) => SourcePlacement::Cell(cell(c)),
+            .with_source(match &self.source {
+                SourceParam::Cell(c) => SourcePlacement::Cell(cell(*c)),
                 SourceParam::Uniform => SourcePlacement::Uniform,
                 SourceParam::Posterior => SourcePlacement::Posterior,
+                // Several sources place themselves; the first stands for them in the checks
+                // of one source (apart from the start).
+                SourceParam::List(cells) => SourcePlacement::Cell(cell(cells[0])),
             })
             .with_start(placement(start))
             .with_min_start_distance(self.min_start_distance)
@@ -338,6 +358,9 @@ impl ScenarioParams {
         if let Some(st) = source_terms {
             builder = builder.with_source_terms(st);
         }
+        if let Some(sources) = sources {
+            builder = builder.with_sources(sources);
+        }
         if let Some((starts, mode)) = team {
             builder = builder.with_team(Team {
                 starts: starts.into_iter().map(placement).collect(),
@@ -358,6 +381,84 @@ impl ScenarioParams {
             ..self.clone()
         };
         Ok((scenario, resolved))
+    }
+
+    /// Several sources (SPEC section 15) when `sources > 1`: their number, cells and
+    /// estimator, with `auto` resolved on `grid` (exact up to `EXACT_SET_LIMIT` sets).
+    ///
+    /// # Errors
+    /// `sources` outside `1..=MAX_SOURCES`, a source list of another length, an estimator
+    /// key without several sources, or `particles` with the exact belief.
+    fn several_sources(&self, grid: Grid) -> Result<Option<Sources>, Problem> {
+        let k = self.sources.unwrap_or(1);
+        if !(1..=MAX_SOURCES).contains(&k) {
+            return Err(Problem::new(
+                "scenario.sources",
+                format!("must be in 1..={MAX_SOURCES}, got {k}"),
+            ));
+        }
+        let cells = match &self.source {
+            SourceParam::List(cells) if cells.len() != k => {
+                return Err(Problem::new(
+                    "scenario.source",
+                    format!(
+                        "must be \"uniform\" or a list of scenario.sources = {k} cells, got a list of {}",
+                        cells.len()
+                    ),
+                ));
+            }
+            SourceParam::List(cells) => Some(cells.iter().map(|&[x, y]| Cell::new(x, y)).collect()),
+            SourceParam::Cell(_) if k > 1 => {
+                return Err(Problem::new(
+                    "scenario.source",
+                    format!(
+                        "must be \"uniform\" or a list of scenario.sources = {k} cells, got one cell"
+                    ),
+                ));
+            }
+            _ => None,
+        };
+        if k == 1 {
+            for (key, given) in [
+                ("scenario.source_estimator", self.source_estimator.is_some()),
+                ("scenario.particles", self.particles.is_some()),
+            ] {
+                if given {
+                    return Err(Problem::new(
+                        key,
+                        "holds the belief over several sources: only with scenario.sources > 1",
+                    ));
+                }
+            }
+            return Ok(None);
+        }
+        let free = grid.len().saturating_sub(1) as u64;
+        let mut sets: u64 = 1;
+        for j in 0..k as u64 {
+            sets = sets.saturating_mul(free.saturating_sub(j)) / (j + 1);
+        }
+        let estimator = match self.source_estimator.unwrap_or_default() {
+            SourceEstimatorParam::Exact => {
+                if let Some(n) = self.particles {
+                    return Err(Problem::new(
+                        "scenario.particles",
+                        format!(
+                            "is the particle filter's, got {n} with source_estimator = \"exact\""
+                        ),
+                    ));
+                }
+                SetEstimator::Exact
+            }
+            SourceEstimatorParam::Auto if sets <= EXACT_SET_LIMIT && self.particles.is_none() => {
+                SetEstimator::Exact
+            }
+            _ => SetEstimator::Particles(self.particles.unwrap_or(DEFAULT_PARTICLES)),
+        };
+        Ok(Some(Sources {
+            count: k,
+            cells,
+            estimator,
+        }))
     }
 
     /// The robot's start, and a team's starts and mode when `robots > 1` (SPEC section 14).

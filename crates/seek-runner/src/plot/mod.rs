@@ -156,8 +156,13 @@ impl FieldMap {
         let field = trace
             .build_field(registry)
             .map_err(|e| Error::Plot(e.to_string()))?;
+        let sources = trace_sources(trace);
         let rates: Vec<f64> = (0..width * height)
-            .map(|i| field.rate(trace.source, Cell::new(i % width, i / width)))
+            .map(|i| {
+                let at = Cell::new(i % width, i / width);
+                // Several sources: their plumes superpose (SPEC section 15).
+                sources.iter().map(|&s| field.rate(s, at)).sum()
+            })
             .collect();
         let max = rates.iter().copied().fold(0.0_f64, f64::max);
         if !(max > 0.0 && max.is_finite()) {
@@ -258,6 +263,15 @@ pub(crate) fn plot_error<E: std::fmt::Display>(e: E) -> Error {
     Error::Plot(e.to_string())
 }
 
+/// The true sources of a trace: every one with several (SPEC section 15), else the one.
+fn trace_sources(trace: &TraceFile) -> Vec<Cell> {
+    trace
+        .result
+        .sources
+        .clone()
+        .unwrap_or_else(|| vec![trace.source])
+}
+
 /// The centre of a cell in chart coordinates.
 fn centre(c: Cell) -> (f64, f64) {
     (c.x as f64 + 0.5, c.y as f64 + 0.5)
@@ -267,7 +281,8 @@ fn centre(c: Cell) -> (f64, f64) {
 fn emptiest_corner(series: &[PlotSeries], w: usize, h: usize) -> SeriesLabelPosition {
     let mut counts = [0usize; 4];
     for s in series {
-        for c in s.trace.path.iter().chain([&s.trace.source, &s.trace.start]) {
+        let sources = trace_sources(&s.trace);
+        for c in s.trace.path.iter().chain(&sources).chain([&s.trace.start]) {
             let right = usize::from(c.x * 2 >= w);
             let upper = usize::from(c.y * 2 >= h);
             counts[upper * 2 + right] += 1;
@@ -417,8 +432,8 @@ fn draw<DB: DrawingBackend>(
         });
     let gold = RGBColor(255, 200, 0);
     chart
-        .draw_series(std::iter::once(
-            EmptyElement::at(centre(first.source))
+        .draw_series(trace_sources(first).into_iter().map(|source| {
+            EmptyElement::at(centre(source))
                 + Polygon::new(star(14.0), gold.filled())
                 + PathElement::new(
                     {
@@ -427,10 +442,14 @@ fn draw<DB: DrawingBackend>(
                         p
                     },
                     BLACK.stroke_width(2),
-                ),
-        ))
+                )
+        }))
         .map_err(plot_error)?
-        .label("source")
+        .label(if trace_sources(first).len() > 1 {
+            "sources"
+        } else {
+            "source"
+        })
         .legend(move |(x, y)| {
             EmptyElement::at((x + 12, y))
                 + Polygon::new(star(9.0), gold.filled())
