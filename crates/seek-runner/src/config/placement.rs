@@ -146,8 +146,10 @@ impl<'de> Deserialize<'de> for SourceElement {
                     .map_err(|_| E::invalid_value(de::Unexpected::Signed(v), &self))
             }
             fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<SourceElement, A::Error> {
-                <[usize; 2]>::deserialize(de::value::SeqAccessDeserializer::new(seq))
-                    .map(SourceElement::Cell)
+                match Vec::<usize>::deserialize(de::value::SeqAccessDeserializer::new(seq))?[..] {
+                    [x, y] => Ok(SourceElement::Cell([x, y])),
+                    ref other => Err(de::Error::invalid_length(other.len(), &"a cell [x, y]")),
+                }
             }
         }
         d.deserialize_any(ElementVisitor)

@@ -521,7 +521,15 @@ mod tests {
             .err()
             .unwrap()
             .to_string();
-        assert!(e.contains("\"uniform\" or \"posterior\""), "{e}");
+        assert!(
+            e.contains("\"uniform\", \"posterior\" or a list of cells"),
+            "{e}"
+        );
+        // Several sources (SPEC section 15): a list of cells.
+        let v: T = toml::from_str("s = [[1, 2], [5, 6]]\nt = [3, 4]").unwrap();
+        assert_eq!(v.s, SourceParam::List(vec![[1, 2], [5, 6]]));
+        assert!(toml::from_str::<T>("s = [[1, 2], 5]\nt = [3, 4]").is_err());
+        assert!(toml::from_str::<T>("s = [[1, 2, 3]]\nt = [3, 4]").is_err());
         assert!(toml::from_str::<T>("s = [1, 2, 3]\nt = [3, 4]").is_err());
         assert!(toml::from_str::<T>("s = [1]\nt = [3, 4]").is_err());
         assert!(toml::from_str::<T>("s = [-1, 2]\nt = [3, 4]").is_err());
@@ -589,6 +597,110 @@ mod tests {
         p.sensor = ModelSpec::named("poisson");
         p.grid = [0, 3];
         assert_eq!(p.validate(&registry).unwrap_err().key, "scenario.grid");
+    }
+
+    #[test]
+    fn several_sources_parse_and_bad_ones_name_the_key() {
+        let registry = Registry::standard();
+        let sources = |text: &str| params(&format!("grid = [11, 9]\nstart = [0, 0]\n{text}"));
+        let (s, resolved) = sources("sources = 2\nsource = [[3, 3], [8, 5]]")
+            .validate(&registry)
+            .unwrap();
+        let m = s.sources().unwrap();
+        assert_eq!(m.count, 2);
+        assert_eq!(
+            m.cells.as_deref(),
+            Some(&[Cell::new(3, 3), Cell::new(8, 5)][..])
+        );
+        // 98 cells outside the start: 4,753 pairs, held exactly under `auto`.
+        assert_eq!(m.estimator, SetEstimator::Exact);
+        assert_eq!(resolved.sources, Some(2));
+        let (s, _) = sources("sources = 3\nsource = \"uniform\"\nparticles = 500")
+            .validate(&registry)
+            .unwrap();
+        let m = s.sources().unwrap();
+        assert_eq!(
+            (m.cells.is_none(), m.estimator),
+            (true, SetEstimator::Particles(500))
+        );
+        let big = params("grid = [101, 101]\nsources = 2\nsource = \"uniform\"")
+            .validate(&registry)
+            .unwrap()
+            .0;
+        assert_eq!(
+            big.sources().unwrap().estimator,
+            SetEstimator::Particles(DEFAULT_PARTICLES)
+        );
+        // One source: no Sources, the plain scenario.
+        let (s, _) = sources("sources = 1\nsource = [3, 3]")
+            .validate(&registry)
+            .unwrap();
+        assert!(s.sources().is_none());
+        let error = |text: &str| {
+            let e = sources(text).validate(&registry).unwrap_err();
+            (e.key, e.message)
+        };
+        let cases: [(&str, &str, &[&str]); 11] = [
+            ("sources = 0", "scenario.sources", &["1..=8", "got 0"]),
+            ("sources = 9", "scenario.sources", &["got 9"]),
+            (
+                "sources = 3\nsource = [[3, 3], [8, 5]]",
+                "scenario.source",
+                &["sources = 3", "list of 2"],
+            ),
+            (
+                "sources = 2\nsource = [3, 3]",
+                "scenario.source",
+                &["one cell"],
+            ),
+            (
+                "sources = 2\nsource = [[3, 3], [3, 3]]",
+                "scenario.source",
+                &["[3, 3]", "every other source"],
+            ),
+            (
+                "sources = 2\nsource = [[3, 3], [30, 3]]",
+                "scenario.source",
+                &["[30, 3]", "11 x 9"],
+            ),
+            (
+                "sources = 2\nsource = [[3, 3], [0, 0]]",
+                "scenario.source",
+                &["[0, 0]", "scenario.start"],
+            ),
+            (
+                "source_estimator = \"particles\"",
+                "scenario.source_estimator",
+                &["scenario.sources > 1"],
+            ),
+            (
+                "sources = 2\nsource_estimator = \"exact\"\nparticles = 100",
+                "scenario.particles",
+                &["got 100"],
+            ),
+            (
+                "sources = 2\nparticles = 5",
+                "scenario.particles",
+                &["10..=1000000", "got 5"],
+            ),
+            ("sources = 2\nrobots = 2", "scenario.robots", &["one robot"]),
+        ];
+        for (text, key, words) in cases {
+            let (k, message) = error(text);
+            assert_eq!(k, key, "{text}: {message}");
+            for w in words {
+                assert!(message.contains(w), "{text}: {message}");
+            }
+        }
+        let e = params("grid = [101, 101]\nsources = 2\nsource_estimator = \"exact\"")
+            .validate(&registry)
+            .unwrap_err();
+        assert_eq!(e.key, "scenario.source_estimator");
+        assert!(
+            e.message.contains("2000000") && e.message.contains("52014900"),
+            "{}",
+            e.message
+        );
     }
 
     #[test]
