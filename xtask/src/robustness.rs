@@ -24,7 +24,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, ensure};
 use serde_json::Value;
 
-use crate::{Output, Workspace, mean_ci};
+use crate::{Output, TraceFigure, Workspace, mean_ci};
 
 const CONFIG: &str = "configs/robustness.toml";
 const MOVIE: &str = "target/movies/robustness-puff.npy";
@@ -130,42 +130,18 @@ pub(crate) fn robustness(ws: &Workspace, quick: bool, fresh: bool) -> Result<Vec
     }
 
     // A search over the puffs: BLMPC's first episode in the puff world, the puffs at 400 s.
-    let trace = scratch.join("puff-blmpc-0.json");
-    let trace_str = trace.to_str().context("non-UTF-8 path")?;
-    ws.seek(&[
-        "trace",
-        CONFIG,
-        "--scenario",
-        "puff",
-        "--policy",
-        "blmpc",
-        "--episode",
-        "0",
-        "--world-at",
-        "400",
-        "--out",
-        trace_str,
-    ])?;
-    let figure = scratch.join("robustness-puff-search");
-    let figure_str = figure.to_str().context("non-UTF-8 path")?;
-    ws.seek(&[
-        "plot",
-        trace_str,
-        "--world-at",
-        "400",
-        "--label",
-        "BLMPC, episode 0",
-        "--title",
-        "BLMPC in the puff world, the puffs at t = 400 s",
-        "--out",
-        figure_str,
-    ])?;
-    for ext in ["svg", "png"] {
-        outputs.push(Output {
-            path: PathBuf::from(format!("docs/results/robustness-puff-search.{ext}")),
-            bytes: fs::read(format!("{figure_str}.{ext}"))?,
-        });
-    }
+    outputs.extend(ws.trace_figure(
+        &scratch,
+        &TraceFigure {
+            config: CONFIG,
+            scenario: "puff",
+            policy: "blmpc",
+            trace_args: &["--world-at", "400"],
+            plot_args: &["--world-at", "400", "--label", "BLMPC, episode 0"],
+            title: "BLMPC in the puff world, the puffs at t = 400 s",
+            name: "robustness-puff-search",
+        },
+    )?);
 
     // 3. The table: the quick one in the scratch folder, the full one in a folder kept
     // across invocations and resumed.

@@ -9,12 +9,11 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::fs;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use crate::{Output, Workspace, mean_ci};
+use crate::{Output, TraceFigure, Workspace, mean_ci};
 
 const CONFIG: &str = "configs/source-term.toml";
 const ROBOTS: [(&str, &str); 2] = [
@@ -217,37 +216,17 @@ pub(crate) fn source_term(ws: &Workspace, quick: bool, fresh: bool) -> Result<Ve
     } else {
         "source-term-figure"
     })?;
-    let trace = scratch.join("priors-blmpc-0.json");
-    let trace_str = trace.to_str().context("non-UTF-8 path")?;
-    ws.seek(&[
-        "trace",
-        CONFIG,
-        "--scenario",
-        "priors",
-        "--policy",
-        "blmpc",
-        "--episode",
-        "0",
-        "--out",
-        trace_str,
-    ])?;
-    let figure = scratch.join("source-term-search");
-    let figure_str = figure.to_str().context("non-UTF-8 path")?;
-    ws.seek(&[
-        "plot",
-        trace_str,
-        "--label",
-        "BLMPC, episode 0",
-        "--title",
-        "BLMPC estimating release rate and wind angle (truth dashed)",
-        "--out",
-        figure_str,
-    ])?;
-    for ext in ["svg", "png"] {
-        outputs.push(Output {
-            path: PathBuf::from(format!("docs/results/source-term-search.{ext}")),
-            bytes: fs::read(format!("{figure_str}.{ext}"))?,
-        });
-    }
+    outputs.extend(ws.trace_figure(
+        &scratch,
+        &TraceFigure {
+            config: CONFIG,
+            scenario: "priors",
+            policy: "blmpc",
+            trace_args: &[],
+            plot_args: &["--label", "BLMPC, episode 0"],
+            title: "BLMPC estimating release rate and wind angle (truth dashed)",
+            name: "source-term-search",
+        },
+    )?);
     Ok(outputs)
 }
