@@ -10,7 +10,9 @@
 //! cargo xtask reproduce [--check]             all three but the extended table
 //! cargo xtask robustness [--quick] [--check]  docs/results/robustness{,-quick}.{md,csv}
 //! cargo xtask source-term [--quick] [--check] docs/results/source-term{,-quick}.{md,csv}
-//! cargo xtask teams [--check]                 docs/results/teams.{md,csv}, teams-*.{svg,png}
+//! cargo xtask teams [--quick] [--check]       docs/results/teams{,-quick}.{md,csv}, teams-*.{svg,png}
+//! cargo xtask multi-source [--quick] [--check]
+//!                                             docs/results/multi-source{,-quick}.{md,csv}
 //! cargo xtask slurm-check                     docs/running-at-scale.md on a one-node Slurm
 //! cargo xtask fuzz [--time S] [--target T]... the libFuzzer targets of fuzz/, S seconds each
 //! cargo xtask portable [--cpu NAME] [--seek PATH]
@@ -31,6 +33,7 @@ use anyhow::{Context, Result, bail, ensure};
 
 mod fuzz;
 mod isotropic;
+mod multi_source;
 mod package;
 mod portable;
 mod robustness;
@@ -48,7 +51,7 @@ fn main() {
     }
 }
 
-const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce | robustness [--quick] | source-term [--quick] | teams | package> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]\n       cargo xtask soak [--cases N] [--seeds S,S,...] [--random K] [--debug]";
+const USAGE: &str = "usage: cargo xtask <table1 [--extended] | figure1 | isotropic | reproduce | robustness [--quick] | source-term [--quick] | teams [--quick] | multi-source [--quick] | package> [--check]\n       cargo xtask slurm-check\n       cargo xtask fuzz [--time SECONDS] [--target NAME]...\n       cargo xtask portable [--check] [--cpu NAME] [--seek PATH]\n       cargo xtask soak [--cases N] [--seeds S,S,...] [--random K] [--debug]";
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -73,8 +76,12 @@ fn run() -> Result<()> {
     let extended = flags.iter().any(|f| f == "--extended");
     let quick = flags.iter().any(|f| f == "--quick");
     ensure!(
-        !quick || task == "robustness" || task == "source-term",
-        "--quick is for robustness and source-term; {USAGE}"
+        !quick
+            || matches!(
+                task.as_str(),
+                "robustness" | "source-term" | "teams" | "multi-source"
+            ),
+        "--quick is for robustness, source-term, teams and multi-source; {USAGE}"
     );
     if let Some(bad) = flags
         .iter()
@@ -94,7 +101,8 @@ fn run() -> Result<()> {
         "isotropic" => isotropic::isotropic(&ws)?,
         "robustness" => robustness::robustness(&ws, quick, check)?,
         "source-term" => source_term::source_term(&ws, quick, check)?,
-        "teams" => teams::teams(&ws, check)?,
+        "teams" => teams::teams(&ws, quick, check)?,
+        "multi-source" => multi_source::multi_source(&ws, quick, check)?,
         "reproduce" => {
             ensure!(
                 !extended,
@@ -205,6 +213,24 @@ pub(crate) struct Output {
     pub(crate) bytes: Vec<u8>,
 }
 
+/// One traced episode drawn as a figure: what `Workspace::trace_figure` runs.
+pub(crate) struct TraceFigure<'a> {
+    /// The table's configuration.
+    pub(crate) config: &'a str,
+    /// The scenario's label.
+    pub(crate) scenario: &'a str,
+    /// The policy's name.
+    pub(crate) policy: &'a str,
+    /// Extra arguments of `seek trace` (`--world-at T`).
+    pub(crate) trace_args: &'a [&'a str],
+    /// Extra arguments of `seek plot` (`--label`, `--world-at`).
+    pub(crate) plot_args: &'a [&'a str],
+    /// The figure's title.
+    pub(crate) title: &'a str,
+    /// The figure's name under `docs/results/` (without extension).
+    pub(crate) name: &'a str,
+}
+
 /// The workspace: its root, and the release `seek` binary (built on first use).
 pub(crate) struct Workspace {
     pub(crate) root: PathBuf,
@@ -240,6 +266,49 @@ impl Workspace {
         }
         fs::create_dir_all(&dir)?;
         Ok(dir)
+    }
+
+    /// Traces episode 0 of `figure.policy` in `figure.scenario` into `scratch`, plots it and
+    /// returns the SVG and the PNG as `docs/results/NAME.{svg,png}`.
+    pub(crate) fn trace_figure(
+        &self,
+        scratch: &Path,
+        figure: &TraceFigure<'_>,
+    ) -> Result<Vec<Output>> {
+        let trace = scratch.join(format!(
+            "{}-{}-0.json",
+            figure.scenario.replace('/', "-"),
+            figure.policy
+        ));
+        let trace_str = trace.to_str().context("non-UTF-8 path")?;
+        let mut args = vec![
+            "trace",
+            figure.config,
+            "--scenario",
+            figure.scenario,
+            "--policy",
+            figure.policy,
+            "--episode",
+            "0",
+        ];
+        args.extend_from_slice(figure.trace_args);
+        args.extend(["--out", trace_str]);
+        self.seek(&args)?;
+        let out = scratch.join(figure.name);
+        let out_str = out.to_str().context("non-UTF-8 path")?;
+        let mut args = vec!["plot", trace_str];
+        args.extend_from_slice(figure.plot_args);
+        args.extend(["--title", figure.title, "--out", out_str]);
+        self.seek(&args)?;
+        ["svg", "png"]
+            .into_iter()
+            .map(|ext| {
+                Ok(Output {
+                    path: PathBuf::from(format!("docs/results/{}.{ext}", figure.name)),
+                    bytes: fs::read(format!("{out_str}.{ext}"))?,
+                })
+            })
+            .collect()
     }
 
     /// Runs the table configuration `config` (experiment `name`) and returns its records in
