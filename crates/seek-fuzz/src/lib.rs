@@ -115,6 +115,8 @@ enum Odd {
     Pair(i8, i8),
     FloatPair(f64, f64),
     List(Vec<u8>),
+    /// A list of cells (several sources, a team's starts).
+    Cells(Vec<(i8, i8)>),
 }
 
 /// The words configurations use.
@@ -134,11 +136,14 @@ enum Word {
     Nats,
     Exhaustive,
     Bounded,
+    Exact,
+    Particles,
+    Auto,
     Other,
 }
 
 impl Word {
-    const ALL: [Self; 15] = [
+    const ALL: [Self; 18] = [
         Self::Uniform,
         Self::Center,
         Self::Posterior,
@@ -153,6 +158,9 @@ impl Word {
         Self::Nats,
         Self::Exhaustive,
         Self::Bounded,
+        Self::Exact,
+        Self::Particles,
+        Self::Auto,
         Self::Other,
     ];
 
@@ -172,6 +180,9 @@ impl Word {
             Self::Nats => "nats",
             Self::Exhaustive => "exhaustive",
             Self::Bounded => "bounded",
+            Self::Exact => "exact",
+            Self::Particles => "particles",
+            Self::Auto => "auto",
             Self::Other => "gauss",
         }
     }
@@ -180,7 +191,7 @@ impl Word {
 impl Odd {
     /// One value drawn from `u`.
     fn draw(u: &mut Unstructured<'_>) -> arbitrary::Result<Self> {
-        Ok(match u.int_in_range(0..=7u8)? {
+        Ok(match u.int_in_range(0..=8u8)? {
             0 => Self::Int(u.arbitrary()?),
             1 => Self::Small(u.arbitrary()?),
             2 => Self::Float(u.arbitrary()?),
@@ -188,6 +199,11 @@ impl Odd {
             4 => Self::Bool(u.arbitrary()?),
             5 => Self::Pair(u.arbitrary()?, u.arbitrary()?),
             6 => Self::FloatPair(u.arbitrary()?, u.arbitrary()?),
+            7 => Self::Cells(
+                (0..u.int_in_range(0..=4)?)
+                    .map(|_| Ok((u.arbitrary()?, u.arbitrary()?)))
+                    .collect::<arbitrary::Result<_>>()?,
+            ),
             _ => Self::List(
                 (0..u.int_in_range(0..=3)?)
                     .map(|_| u.arbitrary())
@@ -211,14 +227,27 @@ impl Odd {
             Self::List(v) => {
                 Value::Array(v.iter().map(|&i| Value::Integer(i64::from(i))).collect())
             }
+            Self::Cells(v) => Value::Array(
+                v.iter()
+                    .map(|&(a, b)| {
+                        Value::Array(vec![
+                            Value::Integer(i64::from(a)),
+                            Value::Integer(i64::from(b)),
+                        ])
+                    })
+                    .collect(),
+            ),
         }
     }
 }
 
 const TOP: [&str; 4] = ["name", "episodes", "seed", "colour"];
-const SCENARIO: [&str; 15] = [
+const SCENARIO: [&str; 18] = [
     "robots",
     "team",
+    "sources",
+    "source_estimator",
+    "particles",
     "grid",
     "source",
     "start",
@@ -267,8 +296,9 @@ const POLICY: [&str; 10] = [
     "tie_tolerance",
     "beta",
 ];
-const SWEEP: [&str; 8] = [
+const SWEEP: [&str; 9] = [
     "scenario.robots",
+    "scenario.sources",
     "scenario.team",
     "scenario.field.wind",
     "scenario.grid",
