@@ -226,3 +226,30 @@ def test_a_team_runs_and_reports_its_rounds(root: Path) -> None:
     team["scenario"] = dict(document["scenario"], robots=2, source=[5, 25], start=[25, 5])
     with pytest.raises(seek.SeekError, match=r"robots"):
         seek.Episode(team)
+
+
+def test_several_sources_run_and_report_sources_found(root: Path) -> None:
+    # configs/multi-source.toml (SPEC section 15) on a smaller grid: two given sources and
+    # three uniform ones, a particle filter of 300 sets.
+    document = tomllib.loads((root / "configs" / "multi-source.toml").read_text())
+    document["scenario"].update(grid=[15, 15], start=[12, 2], max_time=3000.0, particles=300)
+    document["policies"] = {"er": {"kind": "expected-rate"}}
+    document["sweep"]["scenario"] = [
+        {"label": "two", "sources": 2, "source": [[2, 12], [7, 7]]},
+        {"label": "three", "sources": 3},
+    ]
+    records = seek.run(document, episodes=2)
+    for r in records:
+        k = 2 if r["scenario"] == "two" else 3
+        assert len(r["sources"]) == k and 0 <= r["sources_found"] <= k
+        assert r["found"] == (r["sources_found"] == k)
+    assert all(r["sources"] == [{"x": 2, "y": 12}, {"x": 7, "y": 7}] for r in records if r["scenario"] == "two")
+    bad = dict(document)
+    bad.pop("sweep")
+    bad["scenario"] = dict(document["scenario"], sources=2, source=[[2, 12], [2, 12]])
+    with pytest.raises(seek.ConfigError, match=r"scenario\.source"):
+        seek.check(bad)
+    several = dict(bad)
+    several["scenario"] = dict(document["scenario"], sources=2, source=[[2, 12], [7, 7]])
+    with pytest.raises(seek.SeekError, match=r"sources"):
+        seek.Episode(several)
