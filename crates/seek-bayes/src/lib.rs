@@ -66,7 +66,8 @@ pub use map::GridMap;
 pub use model::{MAX_MEAN_COUNT, OUTCOME_TAIL, ObservationModel};
 pub use posterior::Posterior;
 pub use source_sets::{
-    EXACT_SET_LIMIT, MAX_PARTICLES, MAX_SOURCES, MIN_PARTICLES, SetEstimator, SourceSetBelief,
+    EXACT_SET_LIMIT, MAX_PARTICLES, MAX_SOURCES, MIN_PARTICLES, MOVE_EVERY, PARTICLE_FLOOR,
+    SetEstimator, SourceSetBelief,
 };
 pub use source_terms::{Axis, JointPosterior, MAX_LEVELS, SourceTermModel, TABLE_BUDGET};
 pub use table::{GridRows, OffsetTable};

@@ -18,6 +18,15 @@ pub const MIN_PARTICLES: usize = 10;
 /// The most particles: 1,000,000.
 pub const MAX_PARTICLES: usize = 1_000_000;
 
+/// The share of the particle filter's marginal spread over every cell a source can still be
+/// in, for the policies: 0.1% ([`SourceSetBelief::marginal`]).
+pub const PARTICLE_FLOOR: f64 = 1e-3;
+
+/// Measurements after which the particle filter moves its particles even when their weights
+/// have not degenerated: 20 (a population collapsed onto one set keeps equal weights, and
+/// would otherwise never move again).
+pub const MOVE_EVERY: usize = 20;
+
 /// How the belief over source sets is held.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SetEstimator {
@@ -87,6 +96,8 @@ pub struct SourceSetBelief {
     /// Particles only: each set's log target (prior, searches and every measurement), for
     /// the moves.
     pub(super) log_target: Vec<f64>,
+    /// Particles only: measurements since the particles last moved.
+    pub(super) since_move: usize,
 }
 
 impl SourceSetBelief {
@@ -126,6 +137,7 @@ impl SourceSetBelief {
             sets: Vec::new(),
             weights: Vec::new(),
             log_target: Vec::new(),
+            since_move: 0,
         };
         match estimator {
             SetEstimator::Exact => {
@@ -207,13 +219,30 @@ impl SourceSetBelief {
     /// The occupancy marginal divided by the number of unfound sources: the distribution
     /// policies plan on. With every source found, the uniform posterior.
     ///
+    /// The particle filter's marginal is mixed with [`PARTICLE_FLOOR`] of the prior and
+    /// search factors (every cell a source can still be in, a searched cell by its `(1 -
+    /// p)^j`): the exact marginal is positive on every such cell, a few thousand particles
+    /// leave most cells at zero, and a policy far from every particle would see no cell
+    /// worth a step (BLMPC's rewards are then zero to rounding, and it circles).
+    ///
     /// # Errors
     /// None in practice (the weights are a distribution); the [`Posterior`] constructor's.
     pub fn marginal(&self) -> Result<Posterior> {
         if self.unfound == 0 {
             return Ok(Posterior::uniform(self.grid));
         }
-        Posterior::from_weights(self.grid, &self.occupancy())
+        let mut m = self.occupancy();
+        if let SetEstimator::Particles(_) = self.estimator {
+            let floor: Vec<f64> = self.cell_log.iter().map(|&l| math::exp(l)).collect();
+            let total: f64 = floor.iter().sum();
+            if total > 0.0 {
+                let k = self.unfound as f64;
+                for (mi, fi) in m.iter_mut().zip(&floor) {
+                    *mi = (1.0 - PARTICLE_FLOOR) * *mi / k + PARTICLE_FLOOR * fi / total;
+                }
+            }
+        }
+        Posterior::from_weights(self.grid, &m)
     }
 
     /// The measurement `z` at `at` with likelihood exponent `temper` (eq. 9, the rates of a
@@ -255,6 +284,7 @@ impl SourceSetBelief {
             return Err(Error::ImpossibleMeasurement { z, at });
         }
         self.history.push(measurement);
+        self.since_move += 1;
         if let SetEstimator::Particles(_) = self.estimator {
             for (t, l) in self.log_target.iter_mut().zip(&log_likelihoods) {
                 *t += l;

@@ -31,5 +31,6 @@ mod particles;
 mod tests;
 
 pub use belief::{
-    EXACT_SET_LIMIT, MAX_PARTICLES, MAX_SOURCES, MIN_PARTICLES, SetEstimator, SourceSetBelief,
+    EXACT_SET_LIMIT, MAX_PARTICLES, MAX_SOURCES, MIN_PARTICLES, MOVE_EVERY, PARTICLE_FLOOR,
+    SetEstimator, SourceSetBelief,
 };

@@ -4,7 +4,7 @@
 use rand::{Rng, RngExt};
 use seek_core::math;
 
-use super::belief::{SetEstimator, SourceSetBelief};
+use super::belief::{MOVE_EVERY, SetEstimator, SourceSetBelief};
 use crate::ObservationModel;
 
 /// Half the side of the square a local move draws from: 3 cells.
@@ -61,13 +61,13 @@ impl SourceSetBelief {
     }
 
     /// Resamples and moves when the effective sample size `1 / sum w^2` is under half the
-    /// particles.
+    /// particles, or [`MOVE_EVERY`] measurements after the last move.
     pub(super) fn rejuvenate_if_degenerate(&mut self, model: &ObservationModel, rng: &mut dyn Rng) {
         let SetEstimator::Particles(n) = self.estimator else {
             return;
         };
         let ess = 1.0 / self.weights.iter().map(|w| w * w).sum::<f64>();
-        if ess < 0.5 * n as f64 {
+        if ess < 0.5 * n as f64 || self.since_move >= MOVE_EVERY {
             self.rejuvenate(model, rng);
         }
     }
@@ -77,6 +77,7 @@ impl SourceSetBelief {
         let SetEstimator::Particles(n) = self.estimator else {
             return;
         };
+        self.since_move = 0;
         self.resample(n, rng);
         self.move_particles(model, rng);
     }

@@ -272,3 +272,42 @@ fn bad_input_is_refused() {
     assert_eq!(one.unfound(), 0);
     assert!(one.found_at(&model, Cell::new(1, 2), &mut rng).is_err());
 }
+
+/// The policies' marginal: the exact belief's is its occupancy over the sources left; the
+/// filter's is mixed with `PARTICLE_FLOOR` of the prior, so every cell a source can be in is
+/// positive, and the start (excluded) and a cell searched with certainty stay at zero.
+#[test]
+fn the_marginal_of_the_filter_has_a_floor() {
+    let grid = Grid::new(15, 15).unwrap();
+    let model = model(grid);
+    let start = Cell::new(0, 0);
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let mut exact = SourceSetBelief::new(grid, 2, &[start], SetEstimator::Exact, &mut rng).unwrap();
+    let mut filter =
+        SourceSetBelief::new(grid, 2, &[start], SetEstimator::Particles(40), &mut rng).unwrap();
+    for b in [&mut exact, &mut filter] {
+        b.update(&model, Cell::new(3, 3), 9, 1.0, &mut rng).unwrap();
+        b.observe_absence(&model, Cell::new(1, 0), 1.0, &mut rng)
+            .unwrap();
+    }
+    let e = exact.marginal().unwrap();
+    let occupancy = exact.occupancy();
+    for c in grid.cells() {
+        assert!((e.prob(c) - occupancy[grid.index(c)] / 2.0).abs() < 1e-15);
+    }
+    let f = filter.marginal().unwrap();
+    let occupancy = filter.occupancy();
+    let free = (grid.len() - 2) as f64;
+    for c in grid.cells() {
+        let p = f.prob(c);
+        if c == start || c == Cell::new(1, 0) {
+            assert_eq!(p, 0.0, "{c}");
+        } else {
+            let expected =
+                (1.0 - PARTICLE_FLOOR) * occupancy[grid.index(c)] / 2.0 + PARTICLE_FLOOR / free;
+            assert!((p - expected).abs() < 1e-15, "{c}: {p} vs {expected}");
+        }
+    }
+    // 40 particles hold at most 80 of the 223 cells: without the floor most would be zero.
+    assert!(occupancy.iter().filter(|&&m| m == 0.0).count() > 100);
+}
