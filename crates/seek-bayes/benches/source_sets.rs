@@ -1,6 +1,7 @@
-//! The belief over several sources (SPEC section 15, issue 15): one measurement and one
-//! absence update of the particle filter on 101 x 101 (two and three sources, 4,000
-//! particles, resampling and moves included where the walk's data call for them) and of
+//! The belief over several sources (SPEC section 15, issue 15): one measurement, one
+//! absence update and one find (which resamples and moves every particle over the 30
+//! measurements so far) of the particle filter on 101 x 101 (two and three sources, 4,000
+//! particles), and one update of
 //! the exact belief over pairs on 21 x 21 (97,020 pairs), beside one update of the
 //! single-source grid posterior on 101 x 101. Results: `docs/performance.md`.
 
@@ -72,6 +73,21 @@ fn bench(c: &mut Criterion) {
                 BatchSize::LargeInput,
             );
         });
+        // A find resamples and moves every particle, each move replaying the 30
+        // measurements so far: the cost of a rejuvenation.
+        group.bench_function(
+            format!("particles-4000/k-{k}/101/found-resample-move"),
+            |b| {
+                b.iter_batched(
+                    || (belief.clone(), rng.clone()),
+                    |(mut belief, mut rng)| {
+                        belief.found_at(&big, sources[0], &mut rng).unwrap();
+                        black_box(belief)
+                    },
+                    BatchSize::LargeInput,
+                );
+            },
+        );
         group.bench_function(format!("particles-4000/k-{k}/101/absence"), |b| {
             b.iter_batched(
                 || (belief.clone(), rng.clone()),
