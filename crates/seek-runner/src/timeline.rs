@@ -64,8 +64,11 @@ pub struct Timeline {
     pub decisions: Vec<Decision>,
     /// The posterior frames in order.
     pub frames: Vec<Frame>,
-    /// When the source was found, if it was.
+    /// When the source was found, if it was (with several, when the last was).
     pub found: Option<f64>,
+    /// Every true source with the time it was found: the one source, or each of several
+    /// (SPEC section 15).
+    pub sources: Vec<(Cell, Option<f64>)>,
     /// The episode's last simulated time, seconds.
     pub end_time: f64,
 }
@@ -86,7 +89,14 @@ impl Timeline {
         let mut decisions: Vec<Decision> = Vec::new();
         let mut frames: Vec<Frame> = Vec::new();
         let mut path_cells = vec![(0.0, trace.start)];
-        let mut found = None;
+        let mut sources: Vec<(Cell, Option<f64>)> = trace
+            .result
+            .sources
+            .clone()
+            .unwrap_or_else(|| vec![trace.source])
+            .into_iter()
+            .map(|c| (c, None))
+            .collect();
         let mut end_time = 0.0_f64;
         for event in &trace.events {
             match event {
@@ -128,7 +138,10 @@ impl Timeline {
                     end_time = end_time.max(*time);
                     path_cells.push((*time, *cell));
                     if *f {
-                        found = Some(*time);
+                        if let Some(s) = sources.iter_mut().find(|s| s.0 == *cell && s.1.is_none())
+                        {
+                            s.1 = Some(*time);
+                        }
                     }
                 }
                 TraceEvent::Posterior {
@@ -192,7 +205,11 @@ impl Timeline {
             path: path_cells,
             decisions,
             frames,
-            found,
+            found: sources
+                .iter()
+                .map(|s| s.1)
+                .try_fold(0.0_f64, |last, f| f.map(|f| last.max(f))),
+            sources,
             end_time,
         })
     }

@@ -260,3 +260,68 @@ fn bad_traces_and_outputs_fail_naming_the_file() {
         assert!(e.contains(&nowhere.display().to_string()), "{cmd}: {e}");
     }
 }
+
+/// Several sources (SPEC section 15): the viewer lists every source with the time it was
+/// found, in the order of the record, and the GIF stars each (its last picture differs from
+/// the same trace told of its first source only).
+#[test]
+fn several_sources_view_and_animate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let config = tmp.path().join("two.toml");
+    std::fs::write(
+        &config,
+        "name = \"two\"\nepisodes = 1\nseed = 3\n[scenario]\ngrid = [15, 15]\nstart = [12, 2]\n\
+         sources = 2\nsource = [[2, 12], [7, 7]]\nmax_time = 5000.0\n[scenario.field]\n\
+         model = \"plume\"\n[scenario.sensor]\nmodel = \"poisson\"\n[policies.blmpc]\n\
+         kind = \"blmpc\"\n",
+    )
+    .unwrap();
+    let file = tmp.path().join("t.json");
+    ok(seek()
+        .arg("trace")
+        .arg(&config)
+        .args(["--policy", "blmpc", "--episode", "0", "--out"])
+        .arg(&file));
+    let t: Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    assert_eq!(t["result"]["sources_found"], 2);
+    let found: Vec<f64> = t["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["event"] == "step" && e["found"] == true)
+        .map(|e| e["time"].as_f64().unwrap())
+        .collect();
+    assert_eq!(found.len(), 2);
+    let html = tmp.path().join("t.html");
+    ok(seek().arg("view").arg(&file).arg("--out").arg(&html));
+    let data = view_data(&std::fs::read_to_string(&html).unwrap());
+    let sources = data["sources"].as_array().unwrap();
+    assert_eq!(sources.len(), 2);
+    assert_eq!(sources[0]["cell"], serde_json::json!([2, 12]));
+    assert_eq!(sources[1]["cell"], serde_json::json!([7, 7]));
+    let mut times: Vec<f64> = sources
+        .iter()
+        .map(|s| s["found_at"].as_f64().unwrap())
+        .collect();
+    times.sort_by(f64::total_cmp);
+    assert_eq!(times, found);
+    // The GIF with both stars, and with the second source's record taken away.
+    let gif = tmp.path().join("t.gif");
+    ok(seek().arg("animate").arg(&file).arg("--out").arg(&gif));
+    let mut one: Value = t.clone();
+    one["result"].as_object_mut().unwrap().remove("sources");
+    let one_file = tmp.path().join("one.json");
+    std::fs::write(&one_file, serde_json::to_string(&one).unwrap()).unwrap();
+    let one_gif = tmp.path().join("one.gif");
+    ok(seek()
+        .arg("animate")
+        .arg(&one_file)
+        .arg("--out")
+        .arg(&one_gif));
+    let (two, single) = (
+        gif_pictures(&std::fs::read(&gif).unwrap()),
+        gif_pictures(&std::fs::read(&one_gif).unwrap()),
+    );
+    assert_eq!(two.len(), single.len());
+    assert_ne!(two[0], single[0], "the second star is drawn");
+}

@@ -224,11 +224,11 @@ fn draw_panel<DB: DrawingBackend>(
     let mut outline = star(9.0);
     outline.push(outline[0]);
     chart
-        .draw_series(std::iter::once(
-            EmptyElement::at(centre(tl.source))
+        .draw_series(tl.sources.iter().map(|&(source, _)| {
+            EmptyElement::at(centre(source))
                 + Polygon::new(star(9.0), GOLD.filled())
-                + PathElement::new(outline, BLACK.stroke_width(1)),
-        ))
+                + PathElement::new(outline.clone(), BLACK.stroke_width(1))
+        }))
         .map_err(plot_error)?;
     chart
         .draw_series(std::iter::once(

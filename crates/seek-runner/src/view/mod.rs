@@ -115,10 +115,14 @@ pub fn render_view(timeline: &Timeline, title: &str) -> Result<String> {
         encoding: ENCODING,
         floor: FLOOR,
         end_time: tl.end_time,
-        sources: vec![SourceData {
-            cell: xy(tl.source),
-            found_at: tl.found,
-        }],
+        sources: tl
+            .sources
+            .iter()
+            .map(|&(cell, found_at)| SourceData {
+                cell: xy(cell),
+                found_at,
+            })
+            .collect(),
         robots: vec![robot],
         times,
         frame_at,
