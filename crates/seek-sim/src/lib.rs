@@ -78,10 +78,10 @@ pub use error::{Error, Result};
 pub use frame::CompactPosterior;
 pub use initial::positive_first_hit_distribution;
 pub use scenario::{
-    InitialMeasurement, Placement, Scenario, ScenarioBuilder, SourcePlacement, Sources, Team,
-    TeamMode,
+    InitialMeasurement, Placement, Scenario, ScenarioBuilder, SourcePlacement, Team, TeamMode,
 };
 pub use seeds::{EpisodeSeeds, stream_seed};
+pub use sources::Sources;
 pub use trace::{ParameterPosterior, Trace, TraceEvent, TraceRecorder};
 pub use world::{
     FieldAt, ModelWorld, Movie, ParameterPrior, Picture, PriorWorld, PuffParams, PuffWorld,

@@ -3,10 +3,11 @@
 use std::sync::Arc;
 
 use rand::{Rng, RngExt};
-use seek_bayes::{EXACT_SET_LIMIT, MAX_SOURCES, ObservationModel, SetEstimator, SourceTermModel};
+use seek_bayes::{ObservationModel, SourceTermModel};
 use seek_core::{Cell, Motion, ParamError};
 use seek_policy::Costs;
 
+use crate::sources::{Sources, check_sources};
 use crate::world::{ModelWorld, World};
 use crate::{Error, Result};
 
@@ -65,36 +66,24 @@ pub enum TeamMode {
     Independent,
 }
 
-/// Several sources (SPEC section 15): how many, where, and how the belief over them is held.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Sources {
-    /// `scenario.sources`, `2..=MAX_SOURCES` (one source is the plain scenario).
-    pub count: usize,
-    /// `scenario.source` as a list of `count` distinct cells; `None` for `"uniform"`: drawn
-    /// distinct, apart from the start and at least `min_start_distance` from it.
-    pub cells: Option<Vec<Cell>>,
-    /// `scenario.source_estimator` (and `scenario.particles`).
-    pub estimator: SetEstimator,
-}
-
 /// A scenario before validation; build it with [`Scenario::new`] and the `with_*` methods.
 #[derive(Debug, Clone)]
 pub struct ScenarioBuilder {
-    model: Arc<ObservationModel>,
-    source_terms: Option<Arc<SourceTermModel>>,
-    world: Option<Arc<dyn World>>,
-    temper: f64,
-    motion: Motion,
-    move_time: f64,
-    detection: f64,
-    max_time: f64,
-    max_steps: Option<usize>,
-    start: Placement,
-    source: SourcePlacement,
-    min_start_distance: f64,
-    initial_measurement: InitialMeasurement,
-    team: Option<Team>,
-    sources: Option<Sources>,
+    pub(crate) model: Arc<ObservationModel>,
+    pub(crate) source_terms: Option<Arc<SourceTermModel>>,
+    pub(crate) world: Option<Arc<dyn World>>,
+    pub(crate) temper: f64,
+    pub(crate) motion: Motion,
+    pub(crate) move_time: f64,
+    pub(crate) detection: f64,
+    pub(crate) max_time: f64,
+    pub(crate) max_steps: Option<usize>,
+    pub(crate) start: Placement,
+    pub(crate) source: SourcePlacement,
+    pub(crate) min_start_distance: f64,
+    pub(crate) initial_measurement: InitialMeasurement,
+    pub(crate) team: Option<Team>,
+    pub(crate) sources: Option<Sources>,
 }
 
 /// A validated scenario: everything [`run_episode`](crate::run_episode) needs.
@@ -117,7 +106,7 @@ pub struct Scenario {
     pub(crate) sources: Option<Sources>,
 }
 
-fn parameter(
+pub(crate) fn parameter(
     key: &'static str,
     value: impl std::fmt::Display,
     expected: impl Into<String>,
@@ -642,143 +631,6 @@ fn check_team(
             "\"posterior\"",
             "draws the source from one robot's first measurement: place it (a cell or \"uniform\") for a team",
         ));
-    }
-    Ok(())
-}
-
-/// The checks of several sources: their number, their cells (on the grid, distinct, apart
-/// from the start), a belief that can hold them, and what they cannot run with yet.
-fn check_sources(
-    builder: &ScenarioBuilder,
-    sources: &Sources,
-    start: Option<Cell>,
-    off_grid: &str,
-) -> Result<()> {
-    let grid = builder.model.grid();
-    let k = sources.count;
-    if !(2..=MAX_SOURCES).contains(&k) {
-        return Err(parameter(
-            "sources",
-            k,
-            format!("must be in 2..={MAX_SOURCES} (one source needs no Sources)"),
-        ));
-    }
-    if let Some(cells) = &sources.cells {
-        if cells.len() != k {
-            return Err(parameter(
-                "source",
-                format!("a list of {}", cells.len()),
-                format!("must be \"uniform\" or a list of scenario.sources = {k} cells"),
-            ));
-        }
-        for (i, &c) in cells.iter().enumerate() {
-            let cell = format!("[{}, {}]", c.x, c.y);
-            if grid.check(c).is_err() {
-                return Err(Error::Param(
-                    ParamError::new("source", cell, off_grid).at_index(i),
-                ));
-            }
-            if cells[..i].contains(&c) {
-                return Err(Error::Param(
-                    ParamError::new("source", cell, "must differ from every other source")
-                        .at_index(i),
-                ));
-            }
-            if start == Some(c) {
-                return Err(Error::Param(
-                    ParamError::new("source", cell, "must differ from scenario.start").at_index(i),
-                ));
-            }
-        }
-    }
-    let far_enough =
-        |c: Cell, from: Cell| c != from && c.euclidean(from) >= builder.min_start_distance;
-    let room = match (&sources.cells, builder.start) {
-        (Some(cells), Placement::Uniform) => grid
-            .cells()
-            .any(|c| cells.iter().all(|&s| far_enough(s, c))),
-        (Some(_), _) => true,
-        // The centre has the fewest cells far from it: if it has room, every start has.
-        (None, _) => {
-            let from = start.unwrap_or(grid.center());
-            grid.cells().filter(|&c| far_enough(c, from)).count() >= k
-        }
-    };
-    if !room {
-        return Err(parameter(
-            "min_start_distance",
-            builder.min_start_distance,
-            format!("leaves no start with scenario.sources = {k} sources far enough from it"),
-        ));
-    }
-    let free = grid.len() - 1;
-    match sources.estimator {
-        SetEstimator::Exact => {
-            let mut sets: u64 = 1;
-            for j in 0..k as u64 {
-                sets = sets.saturating_mul(free as u64 - j) / (j + 1);
-            }
-            if sets > EXACT_SET_LIMIT {
-                return Err(parameter(
-                    "source_estimator",
-                    "\"exact\"",
-                    format!(
-                        "holds at most {EXACT_SET_LIMIT} sets, and {k} sources on a {} x {} grid make {sets}: use \"particles\"",
-                        grid.width(),
-                        grid.height()
-                    ),
-                ));
-            }
-        }
-        SetEstimator::Particles(n) => {
-            if !(seek_bayes::MIN_PARTICLES..=seek_bayes::MAX_PARTICLES).contains(&n) {
-                return Err(parameter(
-                    "particles",
-                    n,
-                    format!(
-                        "must be in {}..={}",
-                        seek_bayes::MIN_PARTICLES,
-                        seek_bayes::MAX_PARTICLES
-                    ),
-                ));
-            }
-        }
-    }
-    if k >= free {
-        return Err(parameter(
-            "sources",
-            k,
-            format!("must be below the {free} cells a source can be in"),
-        ));
-    }
-    let refuse = |key: &'static str, value: &str, why: &str| Err(parameter(key, value, why));
-    if builder.team.is_some() {
-        return refuse(
-            "robots",
-            "a team",
-            "searches one source: several sources run with one robot",
-        );
-    }
-    if builder.source_terms.is_some() {
-        return refuse(
-            "field",
-            "a prior on a field key",
-            "is estimated for one source: several sources need known source terms",
-        );
-    }
-    if builder.world.as_ref().is_some_and(|w| w.model().is_none()) {
-        return refuse(
-            "world",
-            "a puff or replay world",
-            "carries one source: several sources need a world of kind \"model\"",
-        );
-    }
-    if builder.source == SourcePlacement::Posterior {
-        return refuse(
-            "source",
-            "\"posterior\"",
-            "draws one source from the belief: give a list of cells or \"uniform\"",
-        );
     }
     Ok(())
 }

@@ -20,16 +20,32 @@ use std::time::Instant;
 use rand::{Rng, RngExt};
 use rand_chacha::ChaCha8Rng;
 
-use seek_bayes::{ObservationModel, Posterior, SourceSetBelief};
-use seek_core::{Cell, VisitCounts};
+use seek_bayes::{
+    EXACT_SET_LIMIT, MAX_SOURCES, ObservationModel, Posterior, SetEstimator, SourceSetBelief,
+};
+use seek_core::{Cell, ParamError, VisitCounts};
 use seek_policy::{Policy, SearchState};
 
 use crate::episode::{EpisodeResult, Status};
 use crate::initial::positive_sample;
 use crate::observer::Observer;
-use crate::scenario::{InitialMeasurement, Placement, Scenario, Sources};
+use crate::scenario::{
+    InitialMeasurement, Placement, Scenario, ScenarioBuilder, SourcePlacement, parameter,
+};
 use crate::seeds::EpisodeSeeds;
 use crate::{Error, Result};
+
+/// Several sources (SPEC section 15): how many, where, and how the belief over them is held.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sources {
+    /// `scenario.sources`, `2..=MAX_SOURCES` (one source is the plain scenario).
+    pub count: usize,
+    /// `scenario.source` as a list of `count` distinct cells; `None` for `"uniform"`: drawn
+    /// distinct, apart from the start and at least `min_start_distance` from it.
+    pub cells: Option<Vec<Cell>>,
+    /// `scenario.source_estimator` (and `scenario.particles`).
+    pub estimator: SetEstimator,
+}
 
 /// Runs an episode with several sources.
 pub(crate) fn run_sources(
@@ -320,4 +336,141 @@ fn place(scenario: &Scenario, sources: &Sources, rng: &mut dyn Rng) -> (Cell, Ve
             (start, cells)
         }
     }
+}
+
+/// The checks of several sources: their number, their cells (on the grid, distinct, apart
+/// from the start), a belief that can hold them, and what they cannot run with yet.
+pub(crate) fn check_sources(
+    builder: &ScenarioBuilder,
+    sources: &Sources,
+    start: Option<Cell>,
+    off_grid: &str,
+) -> Result<()> {
+    let grid = builder.model.grid();
+    let k = sources.count;
+    if !(2..=MAX_SOURCES).contains(&k) {
+        return Err(parameter(
+            "sources",
+            k,
+            format!("must be in 2..={MAX_SOURCES} (one source needs no Sources)"),
+        ));
+    }
+    if let Some(cells) = &sources.cells {
+        if cells.len() != k {
+            return Err(parameter(
+                "source",
+                format!("a list of {}", cells.len()),
+                format!("must be \"uniform\" or a list of scenario.sources = {k} cells"),
+            ));
+        }
+        for (i, &c) in cells.iter().enumerate() {
+            let cell = format!("[{}, {}]", c.x, c.y);
+            if grid.check(c).is_err() {
+                return Err(Error::Param(
+                    ParamError::new("source", cell, off_grid).at_index(i),
+                ));
+            }
+            if cells[..i].contains(&c) {
+                return Err(Error::Param(
+                    ParamError::new("source", cell, "must differ from every other source")
+                        .at_index(i),
+                ));
+            }
+            if start == Some(c) {
+                return Err(Error::Param(
+                    ParamError::new("source", cell, "must differ from scenario.start").at_index(i),
+                ));
+            }
+        }
+    }
+    let far_enough =
+        |c: Cell, from: Cell| c != from && c.euclidean(from) >= builder.min_start_distance;
+    let room = match (&sources.cells, builder.start) {
+        (Some(cells), Placement::Uniform) => grid
+            .cells()
+            .any(|c| cells.iter().all(|&s| far_enough(s, c))),
+        (Some(_), _) => true,
+        // The centre has the fewest cells far from it: if it has room, every start has.
+        (None, _) => {
+            let from = start.unwrap_or(grid.center());
+            grid.cells().filter(|&c| far_enough(c, from)).count() >= k
+        }
+    };
+    if !room {
+        return Err(parameter(
+            "min_start_distance",
+            builder.min_start_distance,
+            format!("leaves no start with scenario.sources = {k} sources far enough from it"),
+        ));
+    }
+    let free = grid.len() - 1;
+    match sources.estimator {
+        SetEstimator::Exact => {
+            let mut sets: u64 = 1;
+            for j in 0..k as u64 {
+                sets = sets.saturating_mul(free as u64 - j) / (j + 1);
+            }
+            if sets > EXACT_SET_LIMIT {
+                return Err(parameter(
+                    "source_estimator",
+                    "\"exact\"",
+                    format!(
+                        "holds at most {EXACT_SET_LIMIT} sets, and {k} sources on a {} x {} grid make {sets}: use \"particles\"",
+                        grid.width(),
+                        grid.height()
+                    ),
+                ));
+            }
+        }
+        SetEstimator::Particles(n) => {
+            if !(seek_bayes::MIN_PARTICLES..=seek_bayes::MAX_PARTICLES).contains(&n) {
+                return Err(parameter(
+                    "particles",
+                    n,
+                    format!(
+                        "must be in {}..={}",
+                        seek_bayes::MIN_PARTICLES,
+                        seek_bayes::MAX_PARTICLES
+                    ),
+                ));
+            }
+        }
+    }
+    if k >= free {
+        return Err(parameter(
+            "sources",
+            k,
+            format!("must be below the {free} cells a source can be in"),
+        ));
+    }
+    let refuse = |key: &'static str, value: &str, why: &str| Err(parameter(key, value, why));
+    if builder.team.is_some() {
+        return refuse(
+            "robots",
+            "a team",
+            "searches one source: several sources run with one robot",
+        );
+    }
+    if builder.source_terms.is_some() {
+        return refuse(
+            "field",
+            "a prior on a field key",
+            "is estimated for one source: several sources need known source terms",
+        );
+    }
+    if builder.world.as_ref().is_some_and(|w| w.model().is_none()) {
+        return refuse(
+            "world",
+            "a puff or replay world",
+            "carries one source: several sources need a world of kind \"model\"",
+        );
+    }
+    if builder.source == SourcePlacement::Posterior {
+        return refuse(
+            "source",
+            "\"posterior\"",
+            "draws one source from the belief: give a list of cells or \"uniform\"",
+        );
+    }
+    Ok(())
 }

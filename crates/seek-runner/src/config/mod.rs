@@ -25,6 +25,7 @@ mod placement;
 pub(crate) mod prior;
 mod problem;
 pub(crate) mod scenario;
+mod sources;
 mod sweep;
 mod variant;
 
@@ -34,9 +35,10 @@ use toml::Value;
 
 pub use model::ModelSpec;
 pub use scenario::{
-    DEFAULT_PARTICLES, InitialMeasurementParam, ScenarioParams, SourceEstimatorParam, SourceParam,
-    StartParam, StartsParam, TeamParam,
+    InitialMeasurementParam, ScenarioParams, SourceEstimatorParam, SourceParam, StartParam,
+    StartsParam, TeamParam,
 };
+pub use sources::DEFAULT_PARTICLES;
 
 use crate::experiment::Experiment;
 use crate::registry::Registry;

@@ -5,13 +5,11 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use seek_bayes::{EXACT_SET_LIMIT, MAX_SOURCES, SetEstimator};
 use seek_bayes::{JointPosterior, ObservationModel, SourceTermModel};
 use seek_core::{Cell, Connectivity, Grid, Motion};
 use seek_field::Field;
 use seek_sim::{
-    InitialMeasurement, ModelWorld, Placement, Scenario, SourcePlacement, Sources, Team, TeamMode,
-    World,
+    InitialMeasurement, ModelWorld, Placement, Scenario, SourcePlacement, Team, TeamMode, World,
 };
 
 use toml::{Table, Value};
@@ -45,10 +43,6 @@ mod defaults {
 /// and a team of a billion robots would lay out a billion starts before the first episode.
 pub(crate) const MAX_ROBOTS: usize = 256;
 
-/// The particle filter's default size for several sources: 4,000 sets (`docs/design.md`,
-/// "Several sources", for the cost and the check behind it).
-pub const DEFAULT_PARTICLES: usize = 4_000;
-
 /// The `[scenario]` table (SPEC sections 9 and 10). Defaults are SPEC section 1's; only
 /// `grid` is required.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -78,7 +72,7 @@ pub struct ScenarioParams {
     /// How the belief over several sources is held (default `auto`); only with `sources`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub source_estimator: Option<SourceEstimatorParam>,
-    /// The particle filter's particles (default [`DEFAULT_PARTICLES`]); only with
+    /// The particle filter's particles (default [`super::DEFAULT_PARTICLES`]); only with
     /// `sources` and a filter.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub particles: Option<usize>,
@@ -383,84 +377,6 @@ impl ScenarioParams {
         Ok((scenario, resolved))
     }
 
-    /// Several sources (SPEC section 15) when `sources > 1`: their number, cells and
-    /// estimator, with `auto` resolved on `grid` (exact up to `EXACT_SET_LIMIT` sets).
-    ///
-    /// # Errors
-    /// `sources` outside `1..=MAX_SOURCES`, a source list of another length, an estimator
-    /// key without several sources, or `particles` with the exact belief.
-    fn several_sources(&self, grid: Grid) -> Result<Option<Sources>, Problem> {
-        let k = self.sources.unwrap_or(1);
-        if !(1..=MAX_SOURCES).contains(&k) {
-            return Err(Problem::new(
-                "scenario.sources",
-                format!("must be in 1..={MAX_SOURCES}, got {k}"),
-            ));
-        }
-        let cells = match &self.source {
-            SourceParam::List(cells) if cells.len() != k => {
-                return Err(Problem::new(
-                    "scenario.source",
-                    format!(
-                        "must be \"uniform\" or a list of scenario.sources = {k} cells, got a list of {}",
-                        cells.len()
-                    ),
-                ));
-            }
-            SourceParam::List(cells) => Some(cells.iter().map(|&[x, y]| Cell::new(x, y)).collect()),
-            SourceParam::Cell(_) if k > 1 => {
-                return Err(Problem::new(
-                    "scenario.source",
-                    format!(
-                        "must be \"uniform\" or a list of scenario.sources = {k} cells, got one cell"
-                    ),
-                ));
-            }
-            _ => None,
-        };
-        if k == 1 {
-            for (key, given) in [
-                ("scenario.source_estimator", self.source_estimator.is_some()),
-                ("scenario.particles", self.particles.is_some()),
-            ] {
-                if given {
-                    return Err(Problem::new(
-                        key,
-                        "holds the belief over several sources: only with scenario.sources > 1",
-                    ));
-                }
-            }
-            return Ok(None);
-        }
-        let free = grid.len().saturating_sub(1) as u64;
-        let mut sets: u64 = 1;
-        for j in 0..k as u64 {
-            sets = sets.saturating_mul(free.saturating_sub(j)) / (j + 1);
-        }
-        let estimator = match self.source_estimator.unwrap_or_default() {
-            SourceEstimatorParam::Exact => {
-                if let Some(n) = self.particles {
-                    return Err(Problem::new(
-                        "scenario.particles",
-                        format!(
-                            "is the particle filter's, got {n} with source_estimator = \"exact\""
-                        ),
-                    ));
-                }
-                SetEstimator::Exact
-            }
-            SourceEstimatorParam::Auto if sets <= EXACT_SET_LIMIT && self.particles.is_none() => {
-                SetEstimator::Exact
-            }
-            _ => SetEstimator::Particles(self.particles.unwrap_or(DEFAULT_PARTICLES)),
-        };
-        Ok(Some(Sources {
-            count: k,
-            cells,
-            estimator,
-        }))
-    }
-
     /// The robot's start, and a team's starts and mode when `robots > 1` (SPEC section 14).
     ///
     /// # Errors
@@ -500,7 +416,7 @@ impl ScenarioParams {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     #[test]
@@ -536,7 +452,7 @@ mod tests {
     }
 
     /// `[scenario]` with the given keys and default field and sensor tables.
-    fn params(text: &str) -> ScenarioParams {
+    pub(in crate::config) fn params(text: &str) -> ScenarioParams {
         toml::from_str(&format!(
             "{text}\n[field]\nmodel = \"plume\"\n[sensor]\nmodel = \"poisson\"\n"
         ))
@@ -597,110 +513,6 @@ mod tests {
         p.sensor = ModelSpec::named("poisson");
         p.grid = [0, 3];
         assert_eq!(p.validate(&registry).unwrap_err().key, "scenario.grid");
-    }
-
-    #[test]
-    fn several_sources_parse_and_bad_ones_name_the_key() {
-        let registry = Registry::standard();
-        let sources = |text: &str| params(&format!("grid = [11, 9]\nstart = [0, 0]\n{text}"));
-        let (s, resolved) = sources("sources = 2\nsource = [[3, 3], [8, 5]]")
-            .validate(&registry)
-            .unwrap();
-        let m = s.sources().unwrap();
-        assert_eq!(m.count, 2);
-        assert_eq!(
-            m.cells.as_deref(),
-            Some(&[Cell::new(3, 3), Cell::new(8, 5)][..])
-        );
-        // 98 cells outside the start: 4,753 pairs, held exactly under `auto`.
-        assert_eq!(m.estimator, SetEstimator::Exact);
-        assert_eq!(resolved.sources, Some(2));
-        let (s, _) = sources("sources = 3\nsource = \"uniform\"\nparticles = 500")
-            .validate(&registry)
-            .unwrap();
-        let m = s.sources().unwrap();
-        assert_eq!(
-            (m.cells.is_none(), m.estimator),
-            (true, SetEstimator::Particles(500))
-        );
-        let big = params("grid = [101, 101]\nsources = 2\nsource = \"uniform\"")
-            .validate(&registry)
-            .unwrap()
-            .0;
-        assert_eq!(
-            big.sources().unwrap().estimator,
-            SetEstimator::Particles(DEFAULT_PARTICLES)
-        );
-        // One source: no Sources, the plain scenario.
-        let (s, _) = sources("sources = 1\nsource = [3, 3]")
-            .validate(&registry)
-            .unwrap();
-        assert!(s.sources().is_none());
-        let error = |text: &str| {
-            let e = sources(text).validate(&registry).unwrap_err();
-            (e.key, e.message)
-        };
-        let cases: [(&str, &str, &[&str]); 11] = [
-            ("sources = 0", "scenario.sources", &["1..=8", "got 0"]),
-            ("sources = 9", "scenario.sources", &["got 9"]),
-            (
-                "sources = 3\nsource = [[3, 3], [8, 5]]",
-                "scenario.source",
-                &["sources = 3", "list of 2"],
-            ),
-            (
-                "sources = 2\nsource = [3, 3]",
-                "scenario.source",
-                &["one cell"],
-            ),
-            (
-                "sources = 2\nsource = [[3, 3], [3, 3]]",
-                "scenario.source",
-                &["[3, 3]", "every other source"],
-            ),
-            (
-                "sources = 2\nsource = [[3, 3], [30, 3]]",
-                "scenario.source",
-                &["[30, 3]", "11 x 9"],
-            ),
-            (
-                "sources = 2\nsource = [[3, 3], [0, 0]]",
-                "scenario.source",
-                &["[0, 0]", "scenario.start"],
-            ),
-            (
-                "source_estimator = \"particles\"",
-                "scenario.source_estimator",
-                &["scenario.sources > 1"],
-            ),
-            (
-                "sources = 2\nsource_estimator = \"exact\"\nparticles = 100",
-                "scenario.particles",
-                &["got 100"],
-            ),
-            (
-                "sources = 2\nparticles = 5",
-                "scenario.particles",
-                &["10..=1000000", "got 5"],
-            ),
-            ("sources = 2\nrobots = 2", "scenario.robots", &["one robot"]),
-        ];
-        for (text, key, words) in cases {
-            let (k, message) = error(text);
-            assert_eq!(k, key, "{text}: {message}");
-            for w in words {
-                assert!(message.contains(w), "{text}: {message}");
-            }
-        }
-        let e = params("grid = [101, 101]\nsources = 2\nsource_estimator = \"exact\"")
-            .validate(&registry)
-            .unwrap_err();
-        assert_eq!(e.key, "scenario.source_estimator");
-        assert!(
-            e.message.contains("2000000") && e.message.contains("52014900"),
-            "{}",
-            e.message
-        );
     }
 
     #[test]
