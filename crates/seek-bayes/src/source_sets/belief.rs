@@ -88,6 +88,8 @@ pub struct SourceSetBelief {
     /// ln(1 - p)` after `j` visits that did not find a source, `-inf` for an excluded cell, a
     /// found source's and a cell searched with certain detection.
     pub(super) cell_log: Vec<f64>,
+    /// `exp(cell_log)`, kept beside it: the marginal's floor, formed after every visit.
+    cell_factor: Vec<f64>,
     pub(super) history: Vec<Measurement>,
     /// The sets, `unfound` cell indices each (ascending for the exact belief).
     pub(super) sets: Vec<u32>,
@@ -127,12 +129,14 @@ impl SourceSetBelief {
                 "the number of sources must be in 1..={MAX_SOURCES} and below the {free} cells a source can be in, got {sources}"
             )));
         }
+        let cell_factor = cell_log.iter().map(|&l| math::exp(l)).collect();
         let mut belief = Self {
             grid,
             estimator,
             unfound: sources,
             found: Vec::new(),
             cell_log,
+            cell_factor,
             history: Vec::new(),
             sets: Vec::new(),
             weights: Vec::new(),
@@ -233,11 +237,10 @@ impl SourceSetBelief {
         }
         let mut m = self.occupancy();
         if let SetEstimator::Particles(_) = self.estimator {
-            let floor: Vec<f64> = self.cell_log.iter().map(|&l| math::exp(l)).collect();
-            let total: f64 = floor.iter().sum();
+            let total: f64 = self.cell_factor.iter().sum();
             if total > 0.0 {
                 let k = self.unfound as f64;
-                for (mi, fi) in m.iter_mut().zip(&floor) {
+                for (mi, fi) in m.iter_mut().zip(&self.cell_factor) {
                     *mi = (1.0 - PARTICLE_FLOOR) * *mi / k + PARTICLE_FLOOR * fi / total;
                 }
             }
@@ -325,6 +328,7 @@ impl SourceSetBelief {
             return Err(Error::Contradiction { cell });
         }
         self.cell_log[i as usize] += factor;
+        self.cell_factor[i as usize] = math::exp(self.cell_log[i as usize]);
         if let SetEstimator::Particles(_) = self.estimator {
             for (t, l) in self.log_target.iter_mut().zip(&log_factors) {
                 *t += l;
@@ -376,6 +380,7 @@ impl SourceSetBelief {
         self.unfound = k - 1;
         self.found.push(cell);
         self.cell_log[i as usize] = f64::NEG_INFINITY;
+        self.cell_factor[i as usize] = 0.0;
         for m in &mut self.history {
             m.known_rate += model.rate(cell, m.at);
         }
