@@ -25,6 +25,17 @@ use crate::Workspace;
 /// The crate whose front-page example the outside crate runs.
 const OUTSIDE_DEPENDS_ON: &str = "seek-bayes";
 
+/// The dev profile the packages are built with, as `--config` settings.
+///
+/// Cargo verifies a package as a workspace of its own, in the workspace's target folder
+/// but without the workspace's profiles, so with cargo's default dev profile: unoptimised,
+/// with full debug information, which for `faer`'s and `plotters`' generics is much of
+/// the compiling. The check is that each package builds, not how it can be debugged.
+/// (The workspace's own profile would not help: the test build's dependencies carry the
+/// whole workspace's features, so their hashes differ, and every one was compiled again,
+/// at opt-level 3, which took longer.)
+const VERIFY_PROFILE: [&str; 1] = ["profile.dev.debug=false"];
+
 /// A publishable workspace member.
 struct Member {
     name: String,
@@ -77,6 +88,9 @@ pub(crate) fn package(ws: &Workspace, check: bool) -> Result<()> {
 
     clear_stale_overlays(&members)?;
     let mut args = vec!["package", "--locked", "--allow-dirty"];
+    for setting in VERIFY_PROFILE {
+        args.extend(["--config", setting]);
+    }
     for m in &members {
         args.extend(["--package", m.name.as_str()]);
     }
@@ -100,7 +114,8 @@ pub(crate) fn package(ws: &Workspace, check: bool) -> Result<()> {
     );
 
     if check {
-        outside_crate(ws, &cargo, &members, &package_dir)?;
+        let target = target_dir(&metadata)?;
+        outside_crate(ws, &cargo, &members, &package_dir, &target)?;
     }
     Ok(())
 }
@@ -238,6 +253,7 @@ fn outside_crate(
     cargo: &std::ffi::OsStr,
     members: &[Member],
     package_dir: &Path,
+    target: &Path,
 ) -> Result<()> {
     let scratch = ws.scratch("outside-crate")?;
     let unpacked = scratch.join("packages");
@@ -300,12 +316,17 @@ fn outside_crate(
         crate_dir.display(),
         closure.iter().cloned().collect::<Vec<_>>().join(", ")
     );
-    // The target folder `cargo package` verified in (`target/package`), so the registry
-    // dependencies, built there with the same (default) profile, are not built again.
+    // The target folder `cargo package` verified in (the workspace's, not
+    // `target/package`) and the same profile, so the registry dependencies built there for
+    // the packages' verification are not built again.
+    let mut args = vec!["run", "--quiet"];
+    for setting in VERIFY_PROFILE {
+        args.extend(["--config", setting]);
+    }
     let status = Command::new(cargo)
         .current_dir(&crate_dir)
-        .env("CARGO_TARGET_DIR", package_dir)
-        .args(["run", "--quiet"])
+        .env("CARGO_TARGET_DIR", target)
+        .args(&args)
         .status()
         .context("running cargo run in the outside crate")?;
     ensure!(
