@@ -15,6 +15,7 @@
 //! | `thompson` | [`Thompson`] | is first on a shortest path to a source drawn from `pi` |
 //! | `random-walk` | [`RandomWalk`] | is drawn uniformly |
 //! | `tree-search` | [`TreeSearch`] | minimises the expected steps left of an expectimax over moves and outcomes, `depth` moves deep, with a space-aware leaf value |
+//! | `perseus` | [`Perseus`] | minimises `1 + sum_z w_z V(x', b_z)`, `V` the value sets of a point-based value iteration solved on the first decision (grids up to [`PERSEUS_MAX_CELLS`] cells) |
 //!
 //! `p_end = detection * pi(x')` is the chance of finding the source on arrival; `p_hat` and
 //! the updated beliefs are taken on the belief conditioned on not finding it there, as in
@@ -88,6 +89,7 @@ mod expected_rate;
 mod fastmath;
 mod infotaxis;
 mod lookahead;
+mod perseus;
 mod random_walk;
 mod space_aware;
 mod thompson;
@@ -99,6 +101,10 @@ pub use error::{Error, Result};
 pub use expected_rate::{ExpectedRate, ExpectedRateParams};
 pub use infotaxis::{Infotaxis, InfotaxisParams};
 pub use lookahead::{Forecast, Lookahead, OutcomeForecast};
+pub use perseus::{
+    FirstMeasurement, MAX_CELLS as PERSEUS_MAX_CELLS, Perseus, PerseusParams,
+    Solution as PerseusSolution,
+};
 pub use random_walk::{RandomWalk, RandomWalkParams};
 pub use space_aware::{SpaceAwareInfotaxis, SpaceAwareInfotaxisParams, space_aware_value};
 pub use thompson::{Thompson, ThompsonParams};

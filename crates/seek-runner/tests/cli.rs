@@ -388,6 +388,13 @@ fn bad_configurations_fail_naming_the_key() {
             SMALL.replace("alpha = 0.5", "alpha = 2"),
             "policies.first.alpha = 2",
         ),
+        (
+            "perseus without stages",
+            std::fs::read_to_string(repo().join("configs/perseus-isotropic-19.toml"))
+                .unwrap()
+                .replace("stages = 150", "stages = 0"),
+            "policies.perseus.stages = 0: must be in [1, 100000], got 0",
+        ),
     ];
     for (what, text, key) in cases {
         let config = write(tmp.path(), "bad.toml", &text);
@@ -657,4 +664,76 @@ fn misuse_and_damaged_run_folders_are_refused_with_one_line() {
     std::fs::write(&log, lines.join("\n") + "\n").unwrap();
     let e = fails(&mut run(&["--resume"]));
     assert!(e.contains("episodes.jsonl:3: not an episode record"), "{e}");
+}
+
+/// A small isotropic search for `perseus`: 7 x 7, the isotropic-19 case's plume and sensor.
+const PERSEUS: &str = r#"
+name = "perseus"
+episodes = 12
+seed = 5
+
+[scenario]
+grid = [7, 7]
+start = "center"
+source = "posterior"
+initial_measurement = "positive"
+stay = false
+connectivity = 4
+move_time = 1.0
+max_steps = 200
+detection = 1.0
+
+[scenario.field]
+model = "plume"
+release_rate = 1.0
+lifetime = 1.0
+diffusivity = 1.0
+wind = [0.0, 0.0]
+sensor_size = 0.5
+
+[scenario.sensor]
+model = "truncated"
+dt = 1.0
+categories = 3
+
+[policies.perseus]
+kind = "perseus"
+first_measurement = "positive"
+episodes = 40
+stages = 60
+"#;
+
+#[test]
+fn perseus_runs_from_toml_the_same_on_one_and_four_threads() {
+    let tmp = tempfile::tempdir().unwrap();
+    let config = write(tmp.path(), "perseus.toml", PERSEUS);
+    let runs: Vec<Vec<String>> = ["1", "4"]
+        .iter()
+        .map(|threads| {
+            let out = tmp.path().join(format!("t{threads}"));
+            ok(seek().arg("run").arg(&config).arg("--out").arg(&out).args([
+                "--threads",
+                threads,
+                "--quiet",
+            ]));
+            lines(&out.join("perseus").join("episodes.jsonl"))
+        })
+        .collect();
+    assert_eq!(runs[0].len(), 12);
+    assert_eq!(runs[0], runs[1]);
+    // A start drawn per episode is refused: the solve is for one start.
+    let uniform = write(
+        tmp.path(),
+        "uniform.toml",
+        &PERSEUS.replace("start = \"center\"", "start = \"uniform\""),
+    );
+    let e = fails(
+        seek()
+            .arg("run")
+            .arg(&uniform)
+            .arg("--out")
+            .arg(tmp.path().join("u"))
+            .args(["--threads", "1", "--quiet"]),
+    );
+    assert!(e.contains("one start per policy"), "{e}");
 }

@@ -92,7 +92,7 @@ impl Registry {
     /// `poisson` (the default), `binary` and `truncated`; terms `detection`, `terminal` and
     /// `information`; policies `blmpc` (SPEC section 5) and the baselines of section 6,
     /// `expected-rate`, `infotaxis`, `entrotaxis`, `space-aware-infotaxis`, `thompson`,
-    /// `random-walk`, `tree-search`; worlds `model` (the default), `puff` and `replay`
+    /// `random-walk`, `tree-search`, `perseus`; worlds `model` (the default), `puff` and `replay`
     /// (SPEC section 12).
     #[must_use]
     pub fn standard() -> Self {

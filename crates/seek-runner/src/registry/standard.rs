@@ -101,6 +101,13 @@ pub(super) fn register(registry: Registry) -> Registry {
             |p: RandomWalkParams, _: &Registry| Ok(Box::new(p.validate()?) as Box<dyn Policy>),
         )
         .with_policy(
+            "perseus",
+            "point-based value iteration on simulated beliefs, one step ahead (Spaan & Vlassis 2005)",
+            |p: seek_baselines::PerseusParams, _: &Registry| {
+                Ok(Box::new(p.validate()?) as Box<dyn Policy>)
+            },
+        )
+        .with_policy(
             "tree-search",
             "expectimax over moves and hit outcomes with space-aware infotaxis at the leaves",
             |p: seek_baselines::TreeSearchParams, _: &Registry| {

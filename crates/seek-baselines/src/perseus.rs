@@ -1,0 +1,680 @@
+//! `perseus`: a point-based value iteration of the search's Bellman equation (Perseus,
+//! Spaan & Vlassis, JAIR 2005), solved once per scenario on beliefs the search reaches and
+//! then used one step ahead.
+//!
+//! The search is a POMDP whose cost is the number of steps: with the robot in cell `x` and
+//! the belief `b` over the source (the robot's cell is observed, only the source is hidden),
+//!
+//! ```text
+//! V(x, b) = min over the successors x' of x of
+//!           1 + sum_z min_i sum_s b(s) m_x'(s) L(z | x', s) alpha_{x', i}(s),
+//! m_x'(s) = 1 - detection [s = x']        (arriving on the source finds it: no cost left)
+//! ```
+//!
+//! where `V(x', .)` is represented, as in every point-based solver, by a set of alpha
+//! vectors per robot cell: `V(x', b) = min_i b . alpha_{x', i}`, each alpha the expected
+//! steps of one conditional plan for every source cell. A backup at a belief point builds
+//! the alpha of "take the best step, then the best plan of the next set for each outcome":
+//!
+//! ```text
+//! alpha(s) = 1 + m_x'(s) sum_z L(z | x', s) alpha_{x', i*_z}(s)
+//! ```
+//!
+//! Perseus backs up belief points drawn at random until every point's value has improved
+//! (or kept) over the last stage, which keeps the sets small. Each alpha is the exact cost
+//! of a plan the robot can follow, so every value is an upper bound on the optimal one and
+//! only falls from stage to stage. The first stage's alpha of a cell is the cost of an
+//! open-loop sweep of the grid from it (first up its column to row 0, across to column 0,
+//! then row by row, back and forth): the first visit of each cell, in steps.
+//!
+//! The belief points are every belief of `episodes` searches simulated in belief space from
+//! the uniform prior over every cell but the start: the first measurement drawn from the
+//! predictive (conditioned on a hit with `first_measurement = "positive"`, the isotropic
+//! benchmark's protocol), the steps by space-aware infotaxis with a uniformly drawn step
+//! with probability `exploration`, the source found on arrival with probability
+//! `detection * b(x')` and otherwise the outcomes drawn from the predictive. The draws come
+//! from a ChaCha8 stream of `seed` and the stages run in a fixed order, so the solution,
+//! hence every decision, is the same on every machine and thread count.
+//!
+//! The solve runs on the first decision the policy is asked for and is kept for the
+//! policy's life (every episode of a run row shares it); a later episode with another
+//! start, grid, sensor or field is refused. Its cost grows with the grid's cells squared
+//! (the likelihood table, `outcomes x cells x cells` doubles, and every backup's dot
+//! products), so the grid is limited to [`MAX_CELLS`] cells.
+
+use std::sync::{Arc, OnceLock};
+
+use rand::{Rng, RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use seek_bayes::{ObservationModel, Posterior};
+use seek_core::{Cell, Grid, Motion, ParamError, VisitCounts};
+use seek_policy::{Plan, Policy, SearchState};
+
+use crate::SpaceAwareInfotaxis;
+use crate::choice::{DEFAULT_TIE_TOLERANCE, best_step, check_tie_tolerance};
+
+/// The largest grid the solver takes (cells): the likelihood table of a 40 x 40 grid with
+/// four outcomes holds 10 million doubles, and every backup costs `cells` multiply-adds per
+/// outcome, successor and alpha vector.
+pub const MAX_CELLS: usize = 1600;
+
+/// The most measurement outcomes the solver tabulates.
+pub(crate) const MAX_OUTCOMES: u32 = 8;
+
+/// The sets' values converge when no belief point's value falls by more than this (steps)
+/// over a stage; the solve then stops before `stages`.
+const CONVERGED: f64 = 1e-9;
+
+/// How the first measurement of a simulated search is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FirstMeasurement {
+    /// From the predictive of the prior.
+    #[default]
+    Any,
+    /// From the predictive conditioned on a hit (`z >= 1`), as the isotropic benchmark's
+    /// `initial_measurement = "positive"`.
+    Positive,
+}
+
+/// Parameters of [`Perseus`] (`kind = "perseus"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PerseusParams {
+    /// Searches simulated to collect belief points in each round, `1..=100000`; default
+    /// `1000`.
+    pub episodes: usize,
+    /// Rounds of collecting points and solving, `1..=20`; default `2`. The first round's
+    /// searches are guided by space-aware infotaxis, every later round's by the solution so
+    /// far (belief expansion, as in point-based value iteration generally), so that the
+    /// points come to hold the beliefs the policy itself meets.
+    pub rounds: usize,
+    /// Steps of one simulated search at most, `1..=100000`; default `200`.
+    pub max_steps: usize,
+    /// Value-iteration stages at most in each round, `1..=100000`; default `150`.
+    pub stages: usize,
+    /// The chance of a uniformly drawn step in the simulated searches, `[0, 1]`; default
+    /// `0.1`.
+    pub exploration: f64,
+    /// How the simulated searches' first measurement is drawn; default `"any"`.
+    pub first_measurement: FirstMeasurement,
+    /// Seed of the simulated searches and of Perseus' draws; default `0`.
+    pub seed: u64,
+    /// Relative tolerance under which two candidates' values tie (the crate's tie rule);
+    /// default `1e-12`, at most `1e-3`.
+    pub tie_tolerance: f64,
+}
+
+impl Default for PerseusParams {
+    fn default() -> Self {
+        Self {
+            episodes: 1000,
+            rounds: 2,
+            max_steps: 200,
+            stages: 150,
+            exploration: 0.1,
+            first_measurement: FirstMeasurement::Any,
+            seed: 0,
+            tie_tolerance: DEFAULT_TIE_TOLERANCE,
+        }
+    }
+}
+
+fn in_range(name: &'static str, value: usize, lo: usize, hi: usize) -> Result<usize, ParamError> {
+    if (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(ParamError::new(
+            name,
+            value,
+            format!("must be in [{lo}, {hi}]"),
+        ))
+    }
+}
+
+impl PerseusParams {
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// A count out of its range, `exploration` outside `[0, 1]` or a tie tolerance outside
+    /// `[0, 1e-3]`; the error names the key and the value.
+    pub fn validate(self) -> Result<Perseus, ParamError> {
+        in_range("episodes", self.episodes, 1, 100_000)?;
+        in_range("rounds", self.rounds, 1, 20)?;
+        in_range("max_steps", self.max_steps, 1, 100_000)?;
+        in_range("stages", self.stages, 1, 100_000)?;
+        if !(0.0..=1.0).contains(&self.exploration) {
+            return Err(ParamError::new(
+                "exploration",
+                self.exploration,
+                "must be in [0, 1]",
+            ));
+        }
+        let tie_tolerance = check_tie_tolerance(self.tie_tolerance)?;
+        Ok(Perseus {
+            params: Self {
+                tie_tolerance,
+                ..self
+            },
+            solution: OnceLock::new(),
+        })
+    }
+}
+
+/// The policy: one step ahead on the solved value sets (module docs).
+#[derive(Debug)]
+pub struct Perseus {
+    params: PerseusParams,
+    solution: OnceLock<Result<Arc<Solution>, String>>,
+}
+
+impl Perseus {
+    /// The solution for the scenario of `state`, solved on first use.
+    ///
+    /// # Errors
+    /// A grid over [`MAX_CELLS`], a sensor with more than eight outcomes, or a
+    /// state whose scenario is not the one solved for.
+    pub fn solution(&self, state: &SearchState<'_>) -> seek_policy::Result<Arc<Solution>> {
+        let solved = self
+            .solution
+            .get_or_init(|| Solution::solve(&self.params, state).map(Arc::new));
+        let solution = solved
+            .as_ref()
+            .map_err(|e| seek_policy::Error::InvalidPlan(e.clone()))?;
+        solution.check(state)?;
+        Ok(Arc::clone(solution))
+    }
+}
+
+/// What the solve found: the value sets of every robot cell, and how it got there.
+#[derive(Debug)]
+pub struct Solution {
+    grid: Grid,
+    start: Cell,
+    detection: f64,
+    outcomes: usize,
+    /// `L(z | at, s)` at `[(z * n + at) * n + s]`.
+    likelihood: Vec<f64>,
+    /// The alpha vectors of each robot cell, concatenated (`n` values each).
+    alphas: Vec<Vec<f64>>,
+    /// Belief points the solve used.
+    pub belief_points: usize,
+    /// Stages run (fewer than asked when the values converged).
+    pub stages: usize,
+    /// The mean over the simulated searches' first belief points of their value: the
+    /// expected steps the solution promises from the start.
+    pub start_value: f64,
+    /// `start_value` after each stage.
+    pub stage_values: Vec<f64>,
+}
+
+impl Solution {
+    fn solve(params: &PerseusParams, state: &SearchState<'_>) -> Result<Self, String> {
+        let model = state.model;
+        let grid = model.grid();
+        let n = grid.len();
+        if n > MAX_CELLS {
+            return Err(format!(
+                "perseus: the grid has {n} cells, more than the {MAX_CELLS} the solver takes"
+            ));
+        }
+        let outcomes = model.outcome_count();
+        if outcomes > MAX_OUTCOMES {
+            return Err(format!(
+                "perseus: the sensor has {outcomes} outcomes, more than the {MAX_OUTCOMES} the solver tabulates"
+            ));
+        }
+        let outcomes = outcomes as usize;
+        let mut likelihood = vec![0.0; outcomes * n * n];
+        for z in 0..outcomes {
+            for at in grid.cells() {
+                let rows = model.likelihoods(z as u32, at);
+                let base = (z * n + grid.index(at)) * n;
+                for y in 0..grid.height() {
+                    let w = grid.width();
+                    likelihood[base + y * w..base + (y + 1) * w].copy_from_slice(rows.row(y));
+                }
+            }
+        }
+        let mut solution = Self {
+            grid,
+            start: state.robot,
+            detection: state.detection,
+            outcomes,
+            likelihood,
+            alphas: grid
+                .cells()
+                .map(|x| sweep_alpha(grid, state.motion, x))
+                .collect::<Result<_, _>>()?,
+            belief_points: 0,
+            stages: 0,
+            start_value: 0.0,
+            stage_values: Vec::new(),
+        };
+        let mut beliefs = Vec::new();
+        let mut firsts = Vec::new();
+        for round in 0..params.rounds {
+            let guide = if round == 0 {
+                Guide::Infotaxis(SpaceAwareInfotaxis::default())
+            } else {
+                Guide::Solution(&solution, params.tie_tolerance)
+            };
+            collect_beliefs(params, state, round, &guide, &mut beliefs, &mut firsts)
+                .map_err(|e| e.to_string())?;
+            solution.solve_round(params, round, state.motion, &beliefs, &firsts);
+        }
+        solution.belief_points = beliefs.len();
+        let values: Vec<f64> = firsts
+            .iter()
+            .map(|&i| solution.value_at(beliefs[i].0, &beliefs[i].1))
+            .collect();
+        solution.start_value = values.iter().sum::<f64>() / values.len().max(1) as f64;
+        Ok(solution)
+    }
+
+    /// Perseus' stages on the points so far, until the values converge or `stages` ran.
+    fn solve_round(
+        &mut self,
+        params: &PerseusParams,
+        round: usize,
+        motion: Motion,
+        beliefs: &[(usize, Vec<f64>)],
+        firsts: &[usize],
+    ) {
+        let n = self.grid.len();
+        let mut by_cell: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for (i, (x, _)) in beliefs.iter().enumerate() {
+            by_cell[*x].push(i);
+        }
+        let mut values: Vec<f64> = beliefs.iter().map(|(x, b)| self.value_at(*x, b)).collect();
+        for stage in 0..params.stages {
+            // Each cell's stage reads only the last stage's sets: the cells run on scoped
+            // threads of their own (never the caller's thread pool, whose other jobs may be
+            // episodes waiting for this very solve), each cell with its own stream, and are
+            // gathered in cell order.
+            let improved = in_parallel(n, |x| {
+                let points = &by_cell[x];
+                (!points.is_empty()).then(|| {
+                    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+                    rng.set_stream(((round as u64) << 48) | ((stage as u64) << 24) | x as u64);
+                    self.improve_cell(x, points, beliefs, &values, motion, &mut rng)
+                })
+            });
+            let mut fall: f64 = 0.0;
+            for (x, cell) in improved.into_iter().enumerate() {
+                let Some((set, new_values)) = cell else {
+                    continue;
+                };
+                for (&i, v) in by_cell[x].iter().zip(new_values) {
+                    fall = fall.max(values[i] - v);
+                    values[i] = v;
+                }
+                self.alphas[x] = set;
+            }
+            self.stages += 1;
+            self.stage_values
+                .push(firsts.iter().map(|&i| values[i]).sum::<f64>() / firsts.len().max(1) as f64);
+            if fall <= CONVERGED {
+                break;
+            }
+        }
+    }
+
+    /// The one-step decision on the sets at `state` (the policy's rule).
+    fn decide(&self, state: &SearchState<'_>, tie_tolerance: f64) -> seek_policy::Result<Plan> {
+        let b = normalised(state.posterior);
+        let grid = state.model.grid();
+        let mut w = vec![0.0; grid.len()];
+        best_step(state, tie_tolerance, 1.0, |cells| {
+            Ok(cells
+                .iter()
+                .map(|&c| self.step_value(grid.index(c), &b, &mut w))
+                .collect())
+        })
+    }
+
+    /// One Perseus stage at robot cell `x`: the new set, and every point's value under it.
+    fn improve_cell(
+        &self,
+        x: usize,
+        points: &[usize],
+        beliefs: &[(usize, Vec<f64>)],
+        old_values: &[f64],
+        motion: Motion,
+        rng: &mut ChaCha8Rng,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let n = self.grid.len();
+        let mut set: Vec<f64> = Vec::new();
+        let mut values = vec![f64::INFINITY; points.len()];
+        let mut todo: Vec<usize> = (0..points.len()).collect();
+        while !todo.is_empty() {
+            let k = todo[rng.random_range(0..todo.len())];
+            let b = &beliefs[points[k]].1;
+            let mut alpha = self.backup(x, b, motion);
+            if dot(b, &alpha) > old_values[points[k]] {
+                // The backup is worse here than the last stage's best: keep that one.
+                alpha = self.best_alpha(x, b).to_vec();
+            }
+            for (j, &i) in points.iter().enumerate() {
+                values[j] = values[j].min(dot(&beliefs[i].1, &alpha));
+            }
+            set.extend_from_slice(&alpha);
+            todo.retain(|&j| values[j] > old_values[points[j]]);
+        }
+        debug_assert_eq!(set.len() % n, 0);
+        (set, values)
+    }
+
+    /// The alpha vector of the best step from `x` at belief `b` and the best next plan for
+    /// each outcome.
+    fn backup(&self, x: usize, b: &[f64], motion: Motion) -> Vec<f64> {
+        let n = self.grid.len();
+        let mut best: Option<(f64, usize, Vec<usize>)> = None;
+        for (_, next) in motion.successors(self.grid, self.grid.cell(x)) {
+            let xn = self.grid.index(next);
+            let mut q = 1.0;
+            let mut choice = Vec::with_capacity(self.outcomes);
+            let mut w = vec![0.0; n];
+            for z in 0..self.outcomes {
+                let l = self.lik(z, xn);
+                for s in 0..n {
+                    w[s] = b[s] * l[s];
+                }
+                w[xn] *= 1.0 - self.detection;
+                let (i, v) = self.argmin(xn, &w);
+                q += v;
+                choice.push(i);
+            }
+            if best.as_ref().is_none_or(|(bq, _, _)| q < *bq) {
+                best = Some((q, xn, choice));
+            }
+        }
+        let (_, xn, choice) = best.expect("every cell has a successor");
+        let mut alpha = vec![0.0; n];
+        for (z, &i) in choice.iter().enumerate() {
+            let l = self.lik(z, xn);
+            let a = &self.alphas[xn][i * n..(i + 1) * n];
+            for s in 0..n {
+                alpha[s] += l[s] * a[s];
+            }
+        }
+        alpha[xn] *= 1.0 - self.detection;
+        for v in &mut alpha {
+            *v += 1.0;
+        }
+        alpha
+    }
+
+    /// `L(z | at, .)`.
+    fn lik(&self, z: usize, at: usize) -> &[f64] {
+        let n = self.grid.len();
+        &self.likelihood[(z * n + at) * n..(z * n + at + 1) * n]
+    }
+
+    /// The index and value `w . alpha` of the best alpha of cell `x` for the weights `w`.
+    fn argmin(&self, x: usize, w: &[f64]) -> (usize, f64) {
+        let n = self.grid.len();
+        let mut best = (0, f64::INFINITY);
+        for (i, a) in self.alphas[x].chunks_exact(n).enumerate() {
+            let v = dot(w, a);
+            if v < best.1 {
+                best = (i, v);
+            }
+        }
+        best
+    }
+
+    fn best_alpha(&self, x: usize, b: &[f64]) -> &[f64] {
+        let n = self.grid.len();
+        let (i, _) = self.argmin(x, b);
+        &self.alphas[x][i * n..(i + 1) * n]
+    }
+
+    /// `V(x, b)`: the expected steps left of the best plan of the set.
+    fn value_at(&self, x: usize, b: &[f64]) -> f64 {
+        self.argmin(x, b).1
+    }
+
+    /// `Q(x')`: one step to `next`, then the best plan for each outcome, at the belief `b`.
+    fn step_value(&self, next: usize, b: &[f64], w: &mut [f64]) -> f64 {
+        let mut q = 1.0;
+        for z in 0..self.outcomes {
+            let l = self.lik(z, next);
+            for ((w, b), l) in w.iter_mut().zip(b).zip(l) {
+                *w = b * l;
+            }
+            w[next] *= 1.0 - self.detection;
+            q += self.argmin(next, w).1;
+        }
+        q
+    }
+
+    /// `V(x, b)` at the robot's cell and belief of `state`: the expected steps left of the
+    /// best plan of the sets.
+    #[must_use]
+    pub fn value(&self, state: &SearchState<'_>) -> f64 {
+        self.value_at(self.grid.index(state.robot), &normalised(state.posterior))
+    }
+
+    /// Alpha vectors in all cells' sets.
+    #[must_use]
+    pub fn alpha_count(&self) -> usize {
+        self.alphas.iter().map(|a| a.len() / self.grid.len()).sum()
+    }
+
+    /// Whether `state` is of the scenario solved for.
+    fn check(&self, state: &SearchState<'_>) -> seek_policy::Result<()> {
+        let refuse = |what: String| Err(seek_policy::Error::InvalidPlan(what));
+        let model = state.model;
+        if model.grid() != self.grid {
+            return refuse(format!(
+                "perseus: solved on a {} x {} grid, asked about a {} x {} one",
+                self.grid.width(),
+                self.grid.height(),
+                model.grid().width(),
+                model.grid().height()
+            ));
+        }
+        if state.detection != self.detection {
+            return refuse(format!(
+                "perseus: solved with detection {}, asked with {}",
+                self.detection, state.detection
+            ));
+        }
+        if state.steps_taken == 0 {
+            if state.robot != self.start {
+                return refuse(format!(
+                    "perseus: solved for searches starting at ({}, {}), asked about one starting at ({}, {}); one start per policy",
+                    self.start.x, self.start.y, state.robot.x, state.robot.y
+                ));
+            }
+            if !self.same_model(model) {
+                return refuse(
+                    "perseus: the field or sensor differs from the one solved for".into(),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    fn same_model(&self, model: &ObservationModel) -> bool {
+        if model.outcome_count() as usize != self.outcomes {
+            return false;
+        }
+        let n = self.grid.len();
+        let at = self.grid.index(self.start);
+        (0..self.outcomes).all(|z| {
+            let rows = model.likelihoods(z as u32, self.start);
+            let l = self.lik(z, at);
+            (0..self.grid.height()).all(|y| {
+                let w = self.grid.width();
+                rows.row(y) == &l[y * w..(y + 1) * w]
+            })
+        }) && n == model.grid().len()
+    }
+}
+
+/// `f(0), ..., f(n - 1)` in order, computed on as many scoped threads as the machine has
+/// cores, each a contiguous range of indices.
+fn in_parallel<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, usize::from)
+        .min(n.max(1));
+    let chunk = n.div_ceil(threads.max(1)).max(1);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..n)
+            .step_by(chunk)
+            .map(|lo| {
+                let f = &f;
+                scope.spawn(move || (lo..(lo + chunk).min(n)).map(f).collect::<Vec<T>>())
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("a Perseus worker panicked"))
+            .collect()
+    })
+}
+
+/// `a . b`, in index order.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(a, b)| a * b).sum()
+}
+
+/// The cost of the open-loop sweep from `from` (module docs): the step at which it first
+/// enters each cell.
+fn sweep_alpha(grid: Grid, motion: Motion, from: Cell) -> Result<Vec<f64>, String> {
+    let mut first = vec![f64::NAN; grid.len()];
+    let mut path = vec![from];
+    let mut at = from;
+    while at.y > 0 {
+        at = Cell::new(at.x, at.y - 1);
+        path.push(at);
+    }
+    while at.x > 0 {
+        at = Cell::new(at.x - 1, at.y);
+        path.push(at);
+    }
+    for y in 0..grid.height() {
+        let xs: Vec<usize> = if y % 2 == 0 {
+            (0..grid.width()).collect()
+        } else {
+            (0..grid.width()).rev().collect()
+        };
+        for x in xs {
+            let next = Cell::new(x, y);
+            if next != at {
+                path.push(next);
+                at = next;
+            }
+        }
+    }
+    for pair in path.windows(2) {
+        if !motion.is_step(pair[0], pair[1]) {
+            return Err(format!(
+                "perseus: the motion model cannot sweep the grid by single steps ({}, {}) -> ({}, {})",
+                pair[0].x, pair[0].y, pair[1].x, pair[1].y
+            ));
+        }
+    }
+    for (t, cell) in path.iter().enumerate() {
+        let i = grid.index(*cell);
+        if first[i].is_nan() {
+            first[i] = t as f64;
+        }
+    }
+    Ok(first)
+}
+
+/// The belief points of the simulated searches (module docs): `(robot cell index, belief)`,
+/// and the indices of each search's first point.
+fn collect_beliefs(
+    params: &PerseusParams,
+    state: &SearchState<'_>,
+    round: usize,
+    guide: &Guide<'_>,
+    points: &mut Vec<(usize, Vec<f64>)>,
+    firsts: &mut Vec<usize>,
+) -> seek_policy::Result<()> {
+    let model = state.model;
+    let grid = model.grid();
+    let start = state.robot;
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    rng.set_stream(u64::MAX - round as u64);
+    let visits = VisitCounts::new(grid);
+    let prior = Posterior::uniform_except(grid, &[start])?;
+    for _ in 0..params.episodes {
+        let mut belief = prior.clone();
+        let predictive = belief.predictive(model, start)?;
+        let z0 = match params.first_measurement {
+            FirstMeasurement::Any => draw(&predictive, 0, &mut rng),
+            FirstMeasurement::Positive => draw(&predictive, 1, &mut rng),
+        };
+        belief.update(model, start, z0)?;
+        let mut at = start;
+        firsts.push(points.len());
+        for step in 0..params.max_steps {
+            points.push((grid.index(at), normalised(&belief)));
+            let here = SearchState::new(model, state.motion, &belief, at, &visits)?
+                .with_detection(state.detection);
+            let next = if rng.random::<f64>() < params.exploration {
+                let cells: Vec<Cell> = here.successors().collect();
+                cells[rng.random_range(0..cells.len())]
+            } else {
+                match guide {
+                    Guide::Infotaxis(policy) => policy.plan(&here, &mut rng)?.steps[0],
+                    Guide::Solution(solution, tie) => solution.decide(&here, *tie)?.steps[0],
+                }
+            };
+            let p_end = state.detection * belief.prob(next);
+            if rng.random::<f64>() < p_end || step + 1 == params.max_steps {
+                break;
+            }
+            belief.observe_absence(next, state.detection)?;
+            let predictive = belief.predictive(model, next)?;
+            let z = draw(&predictive, 0, &mut rng);
+            belief.update(model, next, z)?;
+            at = next;
+        }
+    }
+    Ok(())
+}
+
+/// What steps the simulated searches take (but for the exploration's draws).
+enum Guide<'a> {
+    /// The first round's: space-aware infotaxis.
+    Infotaxis(SpaceAwareInfotaxis),
+    /// Later rounds': the solution so far, with its tie tolerance.
+    Solution(&'a Solution, f64),
+}
+
+/// An outcome `>= from` drawn from `p` renormalised to those outcomes.
+fn draw(p: &[f64], from: usize, rng: &mut dyn Rng) -> u32 {
+    let total: f64 = p[from.min(p.len())..].iter().sum();
+    let mut u = rng.random::<f64>() * total;
+    for (z, &pz) in p.iter().enumerate().skip(from) {
+        if u < pz {
+            return z as u32;
+        }
+        u -= pz;
+    }
+    (p.len() - 1) as u32
+}
+
+fn normalised(belief: &Posterior) -> Vec<f64> {
+    let mut b = belief.to_vec();
+    let total: f64 = b.iter().sum();
+    for v in &mut b {
+        *v /= total;
+    }
+    b
+}
+
+impl Policy for Perseus {
+    fn plan(&self, state: &SearchState<'_>, _rng: &mut dyn Rng) -> seek_policy::Result<Plan> {
+        self.solution(state)?
+            .decide(state, self.params.tie_tolerance)
+    }
+}

@@ -1,0 +1,207 @@
+//! Perseus against the exact optimum of a search small enough to solve by brute force, its
+//! determinism, and its refusals.
+
+use std::sync::Arc;
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use seek_baselines::{FirstMeasurement, PerseusParams};
+use seek_bayes::{ObservationModel, Posterior};
+use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
+use seek_field::{PlumeParams, TruncatedSensor};
+use seek_policy::{Policy, SearchState};
+
+fn model(w: usize, h: usize, categories: u32) -> ObservationModel {
+    let grid = Grid::new(w, h).unwrap();
+    ObservationModel::new(
+        grid,
+        Arc::new(PlumeParams::isotropic(1.0, 1.0, 1.0).validate().unwrap()),
+        Arc::new(TruncatedSensor::new(1.0, categories).unwrap()),
+    )
+    .unwrap()
+}
+
+const MOTION: Motion = Motion::new(Connectivity::Four, false);
+
+/// The optimal expected steps from `(at, pi)`, by the Bellman equation over every move and
+/// outcome, each posterior built by the estimator's own updates; a branch still open after
+/// `depth` more steps costs `+inf` (on a 3 x 2 grid every source is reached within 6 steps
+/// of any cell, so a depth of 9 leaves the optimum unchanged).
+fn optimum(m: &ObservationModel, pi: &Posterior, at: Cell, depth: u32) -> f64 {
+    if depth == 0 {
+        return f64::INFINITY;
+    }
+    let grid = m.grid();
+    MOTION
+        .successors(grid, at)
+        .map(|(_, next)| {
+            let p_end = pi.prob(next);
+            if p_end >= 1.0 - 1e-15 {
+                return 1.0;
+            }
+            let mut absent = pi.clone();
+            absent.observe_absence(next, 1.0).unwrap();
+            let predictive = absent.predictive(m, next).unwrap();
+            let mut q = 1.0;
+            for (z, &pz) in predictive.iter().enumerate() {
+                if pz <= 1e-15 {
+                    continue;
+                }
+                let mut child = absent.clone();
+                child.update(m, next, z as u32).unwrap();
+                q += (1.0 - p_end) * pz * optimum(m, &child, next, depth - 1);
+            }
+            q
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn params(episodes: usize) -> PerseusParams {
+    PerseusParams {
+        episodes,
+        stages: 200,
+        exploration: 0.3,
+        first_measurement: FirstMeasurement::Any,
+        ..PerseusParams::default()
+    }
+}
+
+/// The start's belief after the first measurement `z0`, and the state there.
+fn start(m: &ObservationModel, z0: u32) -> (Posterior, Cell) {
+    let grid = m.grid();
+    let at = Cell::new(0, 0);
+    let mut pi = Posterior::uniform_except(grid, &[at]).unwrap();
+    pi.update(m, at, z0).unwrap();
+    (pi, at)
+}
+
+#[test]
+fn the_value_of_the_start_is_the_brute_force_optimum_on_a_small_grid() {
+    let m = model(3, 2, 2);
+    let visits = VisitCounts::new(m.grid());
+    let policy = params(400).validate().unwrap();
+    for z0 in 0..2 {
+        let (pi, at) = start(&m, z0);
+        let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
+        let solution = policy.solution(&state).unwrap();
+        let exact = optimum(&m, &pi, at, 9);
+        let value = solution.value(&state);
+        assert!(
+            exact.is_finite() && exact > 1.0,
+            "z0 = {z0}: optimum {exact}"
+        );
+        // Every alpha is the cost of a plan the robot can follow: never below the optimum.
+        assert!(
+            value >= exact - 1e-9,
+            "z0 = {z0}: {value} below the optimum {exact}"
+        );
+        // On six cells and 400 searches the point set holds the optimal plan's beliefs.
+        assert!(
+            value - exact <= 1e-9,
+            "z0 = {z0}: {value} above the optimum {exact}"
+        );
+    }
+}
+
+#[test]
+fn too_few_belief_points_leave_the_value_above_the_optimum() {
+    // The companion: one simulated search cannot show the solver the beliefs the optimal
+    // plan reaches, and the value stays above the optimum.
+    let m = model(3, 2, 2);
+    let visits = VisitCounts::new(m.grid());
+    let policy = PerseusParams {
+        exploration: 0.0,
+        ..params(1)
+    }
+    .validate()
+    .unwrap();
+    let (pi, at) = start(&m, 1);
+    let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
+    let value = policy.solution(&state).unwrap().value(&state);
+    let exact = optimum(&m, &pi, at, 9);
+    assert!(value > exact + 1e-3, "{value} vs the optimum {exact}");
+}
+
+#[test]
+fn the_solution_and_the_decisions_are_the_same_in_every_solve() {
+    let m = model(5, 5, 3);
+    let visits = VisitCounts::new(m.grid());
+    let at = m.grid().center();
+    let mut pi = Posterior::uniform_except(m.grid(), &[at]).unwrap();
+    pi.update(&m, at, 1).unwrap();
+    let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
+    let solve = || {
+        let policy = params(50).validate().unwrap();
+        let plan = policy
+            .plan(&state, &mut Pcg64Mcg::seed_from_u64(1))
+            .unwrap();
+        let s = policy.solution(&state).unwrap();
+        (
+            plan.steps,
+            s.value(&state),
+            s.alpha_count(),
+            s.stage_values.clone(),
+        )
+    };
+    let first = solve();
+    let again = std::thread::scope(|s| s.spawn(solve).join().unwrap());
+    assert_eq!(first, again);
+
+    // Within a round the values at the belief points only fall from stage to stage (a new
+    // round adds points, whose values start where the sets put them).
+    let one_round = PerseusParams {
+        rounds: 1,
+        ..params(50)
+    }
+    .validate()
+    .unwrap();
+    let values = one_round.solution(&state).unwrap().stage_values.clone();
+    assert!(values.len() > 2, "{values:?}");
+    assert!(values.windows(2).all(|w| w[1] <= w[0]), "{values:?}");
+}
+
+#[test]
+fn a_search_from_another_start_or_grid_is_refused() {
+    let m = model(5, 5, 3);
+    let visits = VisitCounts::new(m.grid());
+    let policy = params(5).validate().unwrap();
+    let at = m.grid().center();
+    let pi = Posterior::uniform_except(m.grid(), &[at]).unwrap();
+    let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
+    policy.solution(&state).unwrap();
+    let other = Cell::new(0, 0);
+    let pi2 = Posterior::uniform_except(m.grid(), &[other]).unwrap();
+    let state2 = SearchState::new(&m, MOTION, &pi2, other, &visits).unwrap();
+    let err = policy.solution(&state2).unwrap_err().to_string();
+    assert!(err.contains("one start per policy"), "{err}");
+    let big = model(41, 40, 3);
+    let visits = VisitCounts::new(big.grid());
+    let at = big.grid().center();
+    let pi = Posterior::uniform_except(big.grid(), &[at]).unwrap();
+    let state = SearchState::new(&big, MOTION, &pi, at, &visits).unwrap();
+    let err = params(5)
+        .validate()
+        .unwrap()
+        .solution(&state)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("1640 cells, more than the 1600"), "{err}");
+}
+
+#[test]
+fn bad_parameters_name_the_key_and_the_value() {
+    for (table, key) in [
+        ("episodes = 0", "episodes"),
+        ("rounds = 0", "rounds"),
+        ("rounds = 21", "rounds"),
+        ("stages = 0", "stages"),
+        ("max_steps = 0", "max_steps"),
+        ("exploration = 1.5", "exploration"),
+        ("tie_tolerance = 0.1", "tie_tolerance"),
+    ] {
+        let p: PerseusParams = toml::from_str(table).unwrap();
+        let err = p.validate().unwrap_err().to_string();
+        assert!(err.contains(key), "{table}: {err}");
+    }
+    assert!(toml::from_str::<PerseusParams>("first_measurement = \"some\"").is_err());
+}
