@@ -27,14 +27,18 @@
 //! open-loop sweep of the grid from it (first up its column to row 0, across to column 0,
 //! then row by row, back and forth): the first visit of each cell, in steps.
 //!
-//! The belief points are every belief of `episodes` searches simulated in belief space from
-//! the uniform prior over every cell but the start: the first measurement drawn from the
-//! predictive (conditioned on a hit with `first_measurement = "positive"`, the isotropic
-//! benchmark's protocol), the steps by space-aware infotaxis with a uniformly drawn step
-//! with probability `exploration`, the source found on arrival with probability
-//! `detection * b(x')` and otherwise the outcomes drawn from the predictive. The draws come
-//! from a ChaCha8 stream of `seed` and the stages run in a fixed order, so the solution,
-//! hence every decision, is the same on every machine and thread count.
+//! The belief points are every belief of `episodes` searches per round simulated in belief
+//! space from the uniform prior over every cell but the start: the first measurement drawn
+//! from the predictive (conditioned on a hit with `first_measurement = "positive"`, the
+//! isotropic benchmark's protocol), the steps by space-aware infotaxis in the first round
+//! and by the solution so far in each later one (belief expansion: the points come to hold
+//! the beliefs the policy itself meets), a uniformly drawn step with probability
+//! `exploration`, the source found on arrival with probability `detection * b(x')` and
+//! otherwise the outcomes drawn from the predictive. Each round adds its points and runs
+//! up to `stages` stages on all of them. The draws come from ChaCha8 streams of `seed` (one
+//! per round, and one per round, stage and cell), and each cell's stage depends only on the
+//! last stage's sets, so the solution, hence every decision, is the same on every machine
+//! and thread count.
 //!
 //! The solve runs on the first decision the policy is asked for and is kept for the
 //! policy's life (every episode of a run row shares it); a later episode with another
