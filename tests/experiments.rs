@@ -182,6 +182,7 @@ fn every_policy_kind_runs_and_names_its_bad_parameters() {
             "space-aware-infotaxis",
             "thompson",
             "random-walk",
+            "perseus",
             "tree-search"
         ]
     );
@@ -192,8 +193,15 @@ fn every_policy_kind_runs_and_names_its_bad_parameters() {
     };
     let tmp = tempfile::tempdir().unwrap();
     for kind in &kinds {
+        // Perseus solves on its first decision (a small solve keeps the test quick) and
+        // tabulates at most eight outcomes: three hit categories rather than counts.
+        let extra = if *kind == "perseus" {
+            "episodes = 5\nstages = 5\nrounds = 1\n[scenario.sensor]\nmodel = \"truncated\"\ncategories = 3"
+        } else {
+            ""
+        };
         let experiment = parse_experiment(
-            &config(kind, ""),
+            &config(kind, extra),
             "kinds.toml",
             Overrides::default(),
             &registry,
@@ -226,6 +234,11 @@ fn every_policy_kind_runs_and_names_its_bad_parameters() {
             "policies.p.tie_tolerance = -1.0",
         ),
         ("random-walk", "steps = 3", "policies.p.steps = 3"),
+        (
+            "perseus",
+            "exploration = 2.0",
+            "policies.p.exploration = 2.0",
+        ),
     ] {
         let e = parse_experiment(
             &config(kind, extra),
