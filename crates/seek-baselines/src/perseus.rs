@@ -376,21 +376,11 @@ impl Solution {
     fn backup(&self, x: usize, b: &[f64], motion: Motion) -> Vec<f64> {
         let n = self.grid.len();
         let mut best: Option<(f64, usize, Vec<usize>)> = None;
+        let mut w = vec![0.0; n];
         for (_, next) in motion.successors(self.grid, self.grid.cell(x)) {
             let xn = self.grid.index(next);
-            let mut q = 1.0;
             let mut choice = Vec::with_capacity(self.outcomes);
-            let mut w = vec![0.0; n];
-            for z in 0..self.outcomes {
-                let l = self.lik(z, xn);
-                for s in 0..n {
-                    w[s] = b[s] * l[s];
-                }
-                w[xn] *= 1.0 - self.detection;
-                let (i, v) = self.argmin(xn, &w);
-                q += v;
-                choice.push(i);
-            }
+            let q = self.step(xn, b, &mut w, |i| choice.push(i));
             if best.as_ref().is_none_or(|(bq, _, _)| q < *bq) {
                 best = Some((q, xn, choice));
             }
@@ -443,6 +433,12 @@ impl Solution {
 
     /// `Q(x')`: one step to `next`, then the best plan for each outcome, at the belief `b`.
     fn step_value(&self, next: usize, b: &[f64], w: &mut [f64]) -> f64 {
+        self.step(next, b, w, |_| {})
+    }
+
+    /// `Q(x')` as [`Solution::step_value`], handing `chosen` the best alpha's index in the
+    /// next cell's set for each outcome in turn (the backup's plan).
+    fn step(&self, next: usize, b: &[f64], w: &mut [f64], mut chosen: impl FnMut(usize)) -> f64 {
         let mut q = 1.0;
         for z in 0..self.outcomes {
             let l = self.lik(z, next);
@@ -450,7 +446,9 @@ impl Solution {
                 *w = b * l;
             }
             w[next] *= 1.0 - self.detection;
-            q += self.argmin(next, w).1;
+            let (i, v) = self.argmin(next, w);
+            q += v;
+            chosen(i);
         }
         q
     }
@@ -507,7 +505,6 @@ impl Solution {
         if model.outcome_count() as usize != self.outcomes {
             return false;
         }
-        let n = self.grid.len();
         let at = self.grid.index(self.start);
         (0..self.outcomes).all(|z| {
             let rows = model.likelihoods(z as u32, self.start);
@@ -516,7 +513,7 @@ impl Solution {
                 let w = self.grid.width();
                 rows.row(y) == &l[y * w..(y + 1) * w]
             })
-        }) && n == model.grid().len()
+        })
     }
 }
 
