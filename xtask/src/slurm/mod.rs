@@ -22,9 +22,9 @@ use cluster::{Cluster, Unavailable};
 use rounds::Round;
 use route::{DOC, Route};
 
-/// Episodes per scenario and policy: 80 in all, 20 per task, enough for a task to be
-/// stopped after its first episodes and before its last.
-const EPISODES: u32 = 20;
+/// Episodes per scenario and policy: 240 in all, 60 per task, a few seconds of a task to
+/// stop after its first episodes and before its last (20 per task ran in under a second).
+const EPISODES: u32 = 60;
 
 /// The configuration the doc's script runs.
 const CONFIG: &str = "configs/table1.toml";

@@ -8,7 +8,8 @@ use std::ffi::OsString;
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::thread::sleep;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail, ensure};
 use serde_json::Value;
@@ -110,14 +111,16 @@ impl<'a> Round<'a> {
         let (array, merge) = self.shell(&self.route.submit, &[])?;
         eprintln!("submitted array {array} and merge {merge}");
         let result = (|| {
-            let requeued = self.stop(&array, REQUEUED_TASK, episodes, |job| {
-                self.cluster.run("scontrol", &["requeue", job]).map(drop)
+            let requeued = self.stop(&array, REQUEUED_TASK, episodes, |job, pid| {
+                self.requeue(job, pid)
             })?;
             eprintln!(
                 "requeued task {REQUEUED_TASK} after {} episodes",
                 requeued.records.len()
             );
-            let killed = self.stop(&array, KILLED_TASK, episodes, |job| self.kill_seek(job))?;
+            let killed = self.stop(&array, KILLED_TASK, episodes, |job, pid| {
+                self.kill_seek(job, pid)
+            })?;
             eprintln!(
                 "killed task {KILLED_TASK}'s seek after {} episodes",
                 killed.records.len()
@@ -155,41 +158,77 @@ impl<'a> Round<'a> {
         same_run(single, &self.run)
     }
 
-    /// Waits until `task` of `array` runs and has written an episode, then calls `stop`
-    /// with its job id; returns the episodes seen just before.
+    /// Stops `task` of `array` between its first episode and its last: finds the task's
+    /// `seek` process while it runs, waits (polling its shard, no `scontrol` in the loop)
+    /// until it has written an episode, freezes it with SIGSTOP, checks that episodes are
+    /// still to come, and then calls `stop` with the job id and the frozen process's pid
+    /// (which must kill it or let it go on). Returns the episodes written before the freeze.
+    ///
+    /// The freeze is what makes this reliable: a task of the check runs its episodes in a
+    /// second or two, and the two `scontrol` calls between seeing an episode and acting
+    /// once took longer than the task's remaining episodes (CI saw the task complete
+    /// before its kill).
     fn stop(
         &self,
         array: &str,
         task: u32,
         episodes: usize,
-        stop: impl FnOnce(&str) -> Result<()>,
+        stop: impl FnOnce(&str, &str) -> Result<()>,
     ) -> Result<Stopped> {
         let job = format!("{array}_{task}");
         let shard_episodes = (episodes - (task as usize - 1)).div_ceil(TASKS as usize);
-        let mut records = Vec::new();
-        wait_until(&format!("task {task} to write an episode"), TIMEOUT, || {
-            records = self.shard_records(task)?;
-            if records.is_empty() {
-                return Ok(false);
-            }
+        let mut pid = String::new();
+        wait_until(&format!("task {task}'s seek to start"), TIMEOUT, || {
             let state = self.field(&job, "JobState")?;
-            ensure!(
-                state == "RUNNING" && records.len() < shard_episodes,
-                "task {task} is {state} with {} of {shard_episodes} episodes before it \
-                     could be stopped; give the check more episodes",
-                records.len()
-            );
-            Ok(true)
+            match state.as_str() {
+                "PENDING" | "CONFIGURING" => return Ok(false),
+                "RUNNING" => {}
+                other => bail!("task {task} is {other} before its seek process was seen"),
+            }
+            match self.seek_pid(&job)? {
+                Some(p) => {
+                    pid = p;
+                    Ok(true)
+                }
+                None => Ok(false),
+            }
         })?;
-        stop(&job)?;
+        let deadline = Instant::now() + TIMEOUT;
+        let mut seen = self.shard_records(task)?;
+        while seen.is_empty() {
+            ensure!(
+                Instant::now() < deadline,
+                "timed out after {} s waiting for task {task} to write an episode",
+                TIMEOUT.as_secs()
+            );
+            ensure!(
+                Path::new(&format!("/proc/{pid}")).exists(),
+                "task {task}'s seek (pid {pid}) ended before an episode was seen"
+            );
+            sleep(Duration::from_millis(2));
+            seen = self.shard_records(task)?;
+        }
+        output(std::process::Command::new("kill").args(["-STOP", &pid])).with_context(|| {
+            format!("freezing task {task}'s seek (pid {pid}) after its first episodes")
+        })?;
+        let records = self.shard_records(task)?;
+        ensure!(
+            records.len() < shard_episodes,
+            "task {task} had written all {shard_episodes} episodes when it was frozen; give \
+             the check more episodes"
+        );
+        stop(&job, &pid)?;
         Ok(Stopped { task, records })
     }
 
-    /// Sends SIGKILL to the `seek` process of job `job`, as a crash or the OOM killer would.
-    fn kill_seek(&self, job: &str) -> Result<()> {
-        // listpids takes the task's own job id, not ARRAY_TASK.
+    /// The pid of job `job`'s `seek` process, if it has one now.
+    fn seek_pid(&self, job: &str) -> Result<Option<String>> {
+        // listpids takes the task's own job id, not ARRAY_TASK; it fails between the job's
+        // start and its step's, which is "not yet".
         let id = self.field(job, "JobId")?;
-        let pids = self.cluster.run("scontrol", &["listpids", &id])?;
+        let Ok(pids) = self.cluster.run("scontrol", &["listpids", &id]) else {
+            return Ok(None);
+        };
         let seek: Vec<&str> = pids
             .lines()
             .skip(1)
@@ -198,14 +237,29 @@ impl<'a> Round<'a> {
                 fs::read_to_string(format!("/proc/{pid}/comm")).is_ok_and(|c| c.trim() == "seek")
             })
             .collect();
-        let [pid] = seek.as_slice() else {
-            bail!(
+        match seek.as_slice() {
+            [] => Ok(None),
+            [pid] => Ok(Some((*pid).to_owned())),
+            _ => bail!(
                 "job {job} runs {} seek processes, not one:\n{pids}",
                 seek.len()
-            )
-        };
-        output(std::process::Command::new("kill").args(["-KILL", pid]))?;
-        Ok(())
+            ),
+        }
+    }
+
+    /// Requeues job `job` (as a preemption), then lets its frozen `seek` (pid `pid`) take
+    /// the signals Slurm sends it.
+    fn requeue(&self, job: &str, pid: &str) -> Result<()> {
+        self.cluster.run("scontrol", &["requeue", job])?;
+        output(std::process::Command::new("kill").args(["-CONT", pid])).map(drop)
+    }
+
+    /// Sends SIGKILL to the `seek` process `pid` of job `job`, as a crash or the OOM killer
+    /// would (a frozen process takes it too).
+    fn kill_seek(&self, job: &str, pid: &str) -> Result<()> {
+        output(std::process::Command::new("kill").args(["-KILL", pid]))
+            .with_context(|| format!("killing job {job}'s seek"))
+            .map(drop)
     }
 
     /// Checks that the episodes a task had written before it was stopped are in its final
