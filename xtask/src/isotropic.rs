@@ -1,6 +1,7 @@
 //! The isotropic benchmark of SPEC section 10 (OTTO's `isotropic-19` and `isotropic-53`),
 //! from `configs/otto-isotropic-19.toml` and `configs/otto-isotropic-53.toml`, beside OTTO's
-//! own figures.
+//! own figures, and the tree search against space-aware infotaxis episode by episode (issue
+//! 18's claim: at least 5% fewer steps).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -25,7 +26,7 @@ type PolicyRuns = (&'static str, &'static [Otto]);
 
 /// OTTO's figures, measured on this project's machine (see `docs/results/isotropic.md` for
 /// the commits and the commands). Per case: config, case name, and per policy the runs.
-const CASES: [(&str, &str, [PolicyRuns; 2]); 2] = [
+const CASES: [(&str, &str, [PolicyRuns; 3]); 2] = [
     (
         "otto-isotropic-19",
         "isotropic-19",
@@ -64,6 +65,7 @@ const CASES: [(&str, &str, [PolicyRuns; 2]); 2] = [
                     },
                 ],
             ),
+            ("tree-search", &[]),
         ],
     ),
     (
@@ -88,15 +90,38 @@ const CASES: [(&str, &str, [PolicyRuns; 2]); 2] = [
                     run: "OTTO main",
                 }],
             ),
+            ("tree-search", &[]),
         ],
     ),
 ];
 
-/// Steps of every episode of one policy, and whether it found the source.
+/// Steps of every episode of one policy, whether it found the source, and its index.
 #[derive(Default)]
 struct Episodes {
     steps: Vec<f64>,
     found: Vec<bool>,
+    index: Vec<u64>,
+}
+
+/// The policy every other is paired with, and the gain issue 18 asks of the tree search.
+const BASELINE: &str = "space-aware-infotaxis";
+const GAIN: f64 = 0.05;
+
+/// The paired differences `steps(policy) - steps(baseline)` over the episodes both ran
+/// (the same sources and first hits: per-episode seeds depend on scenario and index).
+fn paired(policy: &Episodes, baseline: &Episodes) -> Vec<f64> {
+    let base: BTreeMap<u64, f64> = baseline
+        .index
+        .iter()
+        .copied()
+        .zip(baseline.steps.iter().copied())
+        .collect();
+    policy
+        .index
+        .iter()
+        .zip(&policy.steps)
+        .filter_map(|(i, s)| base.get(i).map(|b| s - b))
+        .collect()
 }
 
 fn read(path: &Path) -> Result<BTreeMap<String, Episodes>> {
@@ -110,9 +135,11 @@ fn read(path: &Path) -> Result<BTreeMap<String, Episodes>> {
             .as_f64()
             .context("episode without trajectory_length")?;
         let found = e["found"].as_bool().context("episode without found")?;
+        let index = e["episode"].as_u64().context("episode without episode")?;
         let entry = out.entry(policy).or_default();
         entry.steps.push(steps);
         entry.found.push(found);
+        entry.index.push(index);
     }
     Ok(out)
 }
@@ -146,10 +173,14 @@ pub(crate) fn isotropic(ws: &Workspace) -> Result<Vec<Output>> {
         "case,policy,episodes,found_rate,steps_found_mean,steps_found_ci95,steps_all_mean,\
          steps_all_ci95,otto_run,otto_episodes,otto_mean,otto_ci95"
     )?;
+    let mut pairs = String::new();
     for (config, case, policies) in CASES {
         let path = format!("configs/{config}.toml");
         ws.seek(&["run", &path, "--out", out, "--quiet"])?;
         let episodes = read(&scratch.join(config).join("episodes.jsonl"))?;
+        let baseline = episodes
+            .get(BASELINE)
+            .with_context(|| format!("{path} has no policy {BASELINE:?}"))?;
         for (policy, otto) in policies {
             let e = episodes
                 .get(policy)
@@ -179,20 +210,26 @@ pub(crate) fn isotropic(ws: &Workspace) -> Result<Vec<Output>> {
                     )
                 })
                 .collect::<Vec<_>>();
+            let (otto_text, z_text) = if versus.is_empty() {
+                ("not in OTTO".to_owned(), String::new())
+            } else {
+                (
+                    versus
+                        .iter()
+                        .map(|v| v.0.as_str())
+                        .collect::<Vec<_>>()
+                        .join("<br>"),
+                    versus
+                        .iter()
+                        .map(|v| v.1.as_str())
+                        .collect::<Vec<_>>()
+                        .join("<br>"),
+                )
+            };
             writeln!(
                 md,
-                "| {case} | {policy} | {n} | {:.2}% | {fm:.2} ± {fci:.2} | {am:.2} ± {aci:.2} | {} | {} |",
+                "| {case} | {policy} | {n} | {:.2}% | {fm:.2} ± {fci:.2} | {am:.2} ± {aci:.2} | {otto_text} | {z_text} |",
                 100.0 * found_rate,
-                versus
-                    .iter()
-                    .map(|v| v.0.as_str())
-                    .collect::<Vec<_>>()
-                    .join("<br>"),
-                versus
-                    .iter()
-                    .map(|v| v.1.as_str())
-                    .collect::<Vec<_>>()
-                    .join("<br>"),
             )?;
             for o in otto {
                 writeln!(
@@ -201,8 +238,51 @@ pub(crate) fn isotropic(ws: &Workspace) -> Result<Vec<Output>> {
                     o.run, o.episodes, o.mean, o.ci95
                 )?;
             }
+            if otto.is_empty() {
+                writeln!(
+                    csv,
+                    "{case},{policy},{n},{found_rate},{fm},{fci},{am},{aci},,,,"
+                )?;
+            }
+            if policy == BASELINE {
+                continue;
+            }
+            let diff = paired(e, baseline);
+            ensure!(
+                diff.len() == n,
+                "{path}: {policy} has episodes {BASELINE} has not"
+            );
+            let (dm, dci) = mean_ci(&diff);
+            let (bm, bci) = mean_ci(&baseline.steps);
+            let met = am <= (1.0 - GAIN) * bm && am + aci < bm - bci;
+            writeln!(
+                pairs,
+                "| {case} | {policy} | {am:.2} ± {aci:.2} | {bm:.2} ± {bci:.2} | {dm:+.2} ± {dci:.2} | {:+.1}% | {} |",
+                100.0 * dm / bm,
+                if met { "met" } else { "NOT met" }
+            )?;
         }
     }
+    writeln!(
+        md,
+        "\n## Against space-aware infotaxis, episode by episode\n"
+    )?;
+    writeln!(
+        md,
+        "Every policy of a case meets the same sources and first hits, so the difference of \
+         steps per episode (all episodes, failures at the step cap) has a smaller interval \
+         than either mean. Issue 18 asks at least {:.0}% fewer mean steps than space-aware \
+         infotaxis with the two 95% intervals apart. How far these policies are from the \
+         optimum where it can be solved: `docs/results/isotropic.md`.\n",
+        100.0 * GAIN
+    )?;
+    writeln!(
+        md,
+        "| case | policy | its mean steps | space-aware infotaxis | paired difference | relative | at least {:.0}% fewer, intervals apart |",
+        100.0 * GAIN
+    )?;
+    writeln!(md, "|---|---|---:|---:|---:|---:|---|")?;
+    md.push_str(&pairs);
     Ok(vec![
         Output {
             path: PathBuf::from("docs/results/isotropic-steps.md"),
