@@ -1,11 +1,13 @@
 //! Perseus against the exact optimum of a search small enough to solve by brute force, its
-//! determinism, and its refusals.
+//! determinism, and its refusals; and the one-step policies' gap to that optimum.
 
 use std::sync::Arc;
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
-use seek_baselines::{FirstMeasurement, PerseusParams};
+use seek_baselines::{
+    FirstMeasurement, PerseusParams, SpaceAwareInfotaxisParams, TreeSearchParams,
+};
 use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
 use seek_field::{PlumeParams, TruncatedSensor};
@@ -54,6 +56,48 @@ fn optimum(m: &ObservationModel, pi: &Posterior, at: Cell, depth: u32) -> f64 {
             q
         })
         .fold(f64::INFINITY, f64::min)
+}
+
+/// The expected steps of `policy` from `(at, pi)`, following its decisions through every
+/// outcome (`+inf` if a branch is still open after `depth` steps).
+fn expected_steps(
+    policy: &dyn Policy,
+    m: &ObservationModel,
+    (pi, at, visits): (&Posterior, Cell, &VisitCounts),
+    steps: usize,
+    depth: u32,
+) -> f64 {
+    if depth == 0 {
+        return f64::INFINITY;
+    }
+    let state = SearchState::new(m, MOTION, pi, at, visits)
+        .unwrap()
+        .with_steps_taken(steps)
+        .with_measurements_taken(steps + 1);
+    let next = policy
+        .plan(&state, &mut Pcg64Mcg::seed_from_u64(0))
+        .unwrap()
+        .steps[0];
+    let p_end = pi.prob(next);
+    if p_end >= 1.0 - 1e-15 {
+        return 1.0;
+    }
+    let mut absent = pi.clone();
+    absent.observe_absence(next, 1.0).unwrap();
+    let mut seen = visits.clone();
+    seen.visit(next);
+    let mut q = 1.0;
+    for (z, &pz) in absent.predictive(m, next).unwrap().iter().enumerate() {
+        if pz <= 1e-15 {
+            continue;
+        }
+        let mut child = absent.clone();
+        child.update(m, next, z as u32).unwrap();
+        q += (1.0 - p_end)
+            * pz
+            * expected_steps(policy, m, (&child, next, &seen), steps + 1, depth - 1);
+    }
+    q
 }
 
 fn params(episodes: usize) -> PerseusParams {
@@ -204,4 +248,49 @@ fn bad_parameters_name_the_key_and_the_value() {
         assert!(err.contains(key), "{table}: {err}");
     }
     assert!(toml::from_str::<PerseusParams>("first_measurement = \"some\"").is_err());
+}
+
+#[test]
+fn space_aware_infotaxis_is_above_the_optimum_that_the_tree_search_reaches() {
+    // The benchmark's physics on 3 x 2 (three hit categories), the robot at the centre of
+    // the top row after each first hit: space-aware infotaxis's one step ahead costs it
+    // expected steps there, which two steps ahead recover (`examples/optimal_gap.rs`
+    // measures the same on 3 x 3 and 4 x 3).
+    // Every branch of both policies ends within 7 steps here (the values are the same at 9).
+    const DEPTH: u32 = 7;
+    let m = model(3, 2, 3);
+    let grid = m.grid();
+    let at = grid.center();
+    let visits = VisitCounts::new(grid);
+    let sai = SpaceAwareInfotaxisParams::default().validate().unwrap();
+    let tree = TreeSearchParams::default().validate().unwrap();
+    let mut sai_gap: f64 = 0.0;
+    for z0 in 1..3 {
+        let mut pi = Posterior::uniform_except(grid, &[at]).unwrap();
+        pi.update(&m, at, z0).unwrap();
+        let exact = optimum(&m, &pi, at, DEPTH);
+        let by_sai = expected_steps(&sai, &m, (&pi, at, &visits), 0, DEPTH);
+        let by_tree = expected_steps(&tree, &m, (&pi, at, &visits), 0, DEPTH);
+        assert!(
+            exact.is_finite() && exact > 1.0,
+            "z0 = {z0}: optimum {exact}"
+        );
+        // No policy does better than the optimum.
+        assert!(by_sai >= exact - 1e-9, "z0 = {z0}: {by_sai} below {exact}");
+        assert!(
+            by_tree >= exact - 1e-9,
+            "z0 = {z0}: {by_tree} below {exact}"
+        );
+        // The tree search is optimal here.
+        assert!(
+            by_tree - exact <= 1e-9,
+            "z0 = {z0}: tree search {by_tree}, optimum {exact}"
+        );
+        sai_gap = sai_gap.max((by_sai - exact) / exact);
+    }
+    // Space-aware infotaxis is not: at least 5% above the optimum after one of the hits.
+    assert!(
+        sai_gap > 0.05,
+        "space-aware infotaxis within {sai_gap} of the optimum"
+    );
 }
