@@ -1,8 +1,9 @@
 //! `configs/otto-isotropic-{19,53}.toml` describe SPEC section 10's cases: their field,
-//! sensor and policy tables parse into the workspace's types with the protocol's values.
+//! sensor and policy tables parse into the workspace's types with the protocol's values
+//! (the two infotaxis policies, and the tree search of issue 18).
 //! (The scenario's own keys are the runner's to check.)
 
-use seek_baselines::{InfotaxisParams, SpaceAwareInfotaxisParams};
+use seek_baselines::{InfotaxisParams, SpaceAwareInfotaxisParams, TreeSearchParams};
 use seek_field::{PlumeParams, TruncatedParams};
 
 /// The table without its `model` or `kind` key, which must be `name`.
@@ -66,7 +67,18 @@ fn check(text: &str, n: i64, lambda: f64, r_dt: f64, k: u32, cap: i64) {
     .try_into()
     .unwrap();
     assert_eq!(sai, SpaceAwareInfotaxisParams::default());
-    assert_eq!(policies.len(), 2);
+    // Issue 18's tree search, two steps ahead, everything else its defaults.
+    let tree: TreeSearchParams = named(&policies["tree-search"], "kind", "tree-search")
+        .try_into()
+        .unwrap();
+    assert_eq!(
+        tree,
+        TreeSearchParams {
+            depth: 2,
+            ..TreeSearchParams::default()
+        }
+    );
+    assert_eq!(policies.len(), 3);
 }
 
 #[test]
