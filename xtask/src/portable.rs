@@ -18,8 +18,9 @@ use crate::{Workspace, read_jsonl};
 pub(crate) const DEFAULT_CPU: &str = "SandyBridge";
 
 /// The reduced reproduction: configuration, its `name`, and episodes per (scenario,
-/// policy) (`None`: the configuration's own): 16 + 100 + 200 episodes, the Table I ones
-/// both scenarios of BLMPC and expected rate, where a libm that differs once changes
+/// policy) (`None`: the configuration's own): 16 + 100 + 300 episodes, the Table I ones
+/// both scenarios of BLMPC and expected rate, the isotropic ones infotaxis, space-aware
+/// infotaxis and the tree search, where a libm that differs once changes
 /// `final_entropy` in most records.
 const RUNS: [(&str, &str, Option<u64>); 3] = [
     ("configs/tiny.toml", "tiny", None),

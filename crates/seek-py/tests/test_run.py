@@ -31,7 +31,7 @@ def test_isotropic_equals_the_command_line_whatever_the_threads(
     theirs = by_episode(cli_records(config, episodes=20))
     one = seek.run(str(config), episodes=20, threads=1)
     two = seek.run(config, episodes=20, threads=2)
-    assert len(one) == 40
+    assert len(one) == 60
     assert by_episode(one) == theirs
     assert by_episode(two) == theirs
     # Canonical order: policies in the configuration's order, episodes ascending.
@@ -40,6 +40,7 @@ def test_isotropic_equals_the_command_line_whatever_the_threads(
         ("infotaxis", 1),
     ]
     assert one[20]["policy"] == "space-aware-infotaxis"
+    assert one[40]["policy"] == "tree-search"
 
 
 def test_a_dict_is_the_same_configuration_as_its_file(root: Path) -> None:
