@@ -28,12 +28,19 @@ def test_records_make_a_dataframe(root: Path) -> None:
 
 def test_ctrl_c_interrupts_a_long_run(root: Path) -> None:
     config = root / "configs" / "otto-isotropic-19.toml"
-    # Far more episodes than the test waits for: only an interrupt ends the call early.
-    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
-    start = time.perf_counter()
-    with pytest.raises(KeyboardInterrupt):
-        seek.run(config, episodes=1_000_000, threads=1)
-    elapsed = time.perf_counter() - start
-    timer.join()
+    # A process started with SIGINT ignored (a background job of a shell without job
+    # control, as some CI runners start their steps) has no KeyboardInterrupt handler, and
+    # the run below would go on for its million episodes: install Python's own.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        # Far more episodes than the test waits for: only an interrupt ends the call early.
+        timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+        timer.start()
+        start = time.perf_counter()
+        with pytest.raises(KeyboardInterrupt):
+            seek.run(config, episodes=1_000_000, threads=1)
+        elapsed = time.perf_counter() - start
+        timer.join()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert elapsed < 30.0, elapsed
