@@ -1,7 +1,8 @@
 //! The isotropic benchmark of SPEC section 10 (OTTO's `isotropic-19` and `isotropic-53`),
 //! from `configs/otto-isotropic-19.toml` and `configs/otto-isotropic-53.toml`, beside OTTO's
-//! own figures, and the tree search against space-aware infotaxis episode by episode (issue
-//! 18's claim: at least 5% fewer steps).
+//! own figures, and every other policy of the configurations (infotaxis, the tree search)
+//! against space-aware infotaxis episode by episode (issue 18's claim for the tree search:
+//! at least 5% fewer steps).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
