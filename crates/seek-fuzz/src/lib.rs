@@ -284,13 +284,15 @@ const KINDS: [&str; 8] = [
     "random-walk",
     "walk",
 ];
-const POLICY: [&str; 10] = [
+const POLICY: [&str; 12] = [
     "alpha",
     "lambda",
     "kappa",
     "measurement_cost",
     "max_horizon",
     "horizon_entropy",
+    "team_horizon",
+    "team_max_horizon",
     "solver",
     "node_limit",
     "tie_tolerance",

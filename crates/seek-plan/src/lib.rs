@@ -96,7 +96,9 @@ mod terms;
 pub use detection::{DetectionFunction, Geometric};
 pub use error::{Error, Result};
 pub use horizon::{EntropyUnit, planning_horizon, steps_within_budget};
-pub use params::{BlmpcParams, DEFAULT_SAFETY_NODE_LIMIT, MAX_HORIZON_LIMIT, SolverKind};
+pub use params::{
+    BlmpcParams, DEFAULT_SAFETY_NODE_LIMIT, MAX_HORIZON_LIMIT, SolverKind, TeamHorizon,
+};
 pub use policy::BlmpcPolicy;
 pub use problem::Problem;
 pub use reward::{

@@ -38,6 +38,28 @@ pub enum SolverKind {
     Bounded,
 }
 
+/// How a team's window is set from eq. (10) (config key `team_horizon`; teams of two or more
+/// robots only, `docs/teams.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TeamHorizon {
+    /// `"robot"` (the default): eq. (10) as for one robot, `floor(kappa S / H)` on the
+    /// shared belief.
+    #[default]
+    Robot,
+    /// `"round"`: eq. (10) with the measurement cost of the team's round, `N` robots
+    /// measuring `S` each: `floor(kappa N S / H)`. A round buys `N` measurements for the
+    /// price one robot pays for one in time, and the belief it leaves is as good as `N`
+    /// rounds of one robot would leave, so its window may be as long as theirs together.
+    Round,
+}
+
+impl TeamHorizon {
+    fn is_robot(&self) -> bool {
+        *self == Self::Robot
+    }
+}
+
 /// BLMPC's parameters (SPEC section 9, `[policies.NAME] kind = "blmpc"`); the defaults are
 /// the paper's (section VI). Deserialise, then [`BlmpcParams::validate`] into the policy.
 ///
@@ -82,6 +104,13 @@ pub struct BlmpcParams {
     /// [`DEFAULT_SAFETY_NODE_LIMIT`] (20 000 000), far above what the paper's scenarios
     /// need.
     pub safety_node_limit: u64,
+    /// How a team's window follows eq. (10). Default `"robot"`; one robot is not affected.
+    #[serde(skip_serializing_if = "TeamHorizon::is_robot")]
+    pub team_horizon: TeamHorizon,
+    /// Largest window of a team of two or more robots (the clamp of eq. 10 for a team); in
+    /// `[1, 200]`. Default: `max_horizon`. One robot is not affected.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub team_max_horizon: Option<usize>,
 }
 
 impl Default for BlmpcParams {
@@ -96,6 +125,8 @@ impl Default for BlmpcParams {
             solver: SolverKind::BranchAndBound,
             node_limit: 1_000_000,
             safety_node_limit: DEFAULT_SAFETY_NODE_LIMIT,
+            team_horizon: TeamHorizon::Robot,
+            team_max_horizon: None,
         }
     }
 }
@@ -134,6 +165,15 @@ impl BlmpcParams {
             return Err(ParamError::new(
                 "max_horizon",
                 self.max_horizon,
+                "must be in [1, 200]",
+            ));
+        }
+        if let Some(team_max) = self.team_max_horizon
+            && !(1..=MAX_HORIZON_LIMIT).contains(&team_max)
+        {
+            return Err(ParamError::new(
+                "team_max_horizon",
+                team_max,
                 "must be in [1, 200]",
             ));
         }
@@ -237,6 +277,20 @@ mod tests {
             }),
             "safety_node_limit must be >= 1, got 0"
         );
+        assert_eq!(
+            message(BlmpcParams {
+                team_max_horizon: Some(0),
+                ..d()
+            }),
+            "team_max_horizon must be in [1, 200], got 0"
+        );
+        assert_eq!(
+            message(BlmpcParams {
+                team_max_horizon: Some(201),
+                ..d()
+            }),
+            "team_max_horizon must be in [1, 200], got 201"
+        );
         // Boundaries that are allowed.
         assert!(
             BlmpcParams {
@@ -244,6 +298,7 @@ mod tests {
                 lambda: 0.0,
                 measurement_cost: 0.0,
                 max_horizon: 1,
+                team_max_horizon: Some(200),
                 ..d()
             }
             .validate()
@@ -256,7 +311,7 @@ mod tests {
         let p: BlmpcParams = toml::from_str(
             "alpha = 0.25\nlambda = 1.5\nkappa = 8.0\nmeasurement_cost = 4.0\nmax_horizon = 12\n\
              horizon_entropy = \"nats\"\nsolver = \"exhaustive\"\nnode_limit = 5\n\
-             safety_node_limit = 7\n",
+             safety_node_limit = 7\nteam_horizon = \"round\"\nteam_max_horizon = 9\n",
         )
         .unwrap();
         assert_eq!(
@@ -271,6 +326,8 @@ mod tests {
                 solver: SolverKind::Exhaustive,
                 node_limit: 5,
                 safety_node_limit: 7,
+                team_horizon: TeamHorizon::Round,
+                team_max_horizon: Some(9),
             }
         );
         let empty: BlmpcParams = toml::from_str("").unwrap();
@@ -283,5 +340,8 @@ mod tests {
         assert!(unknown.to_string().contains("alpah"), "{unknown}");
         let bad_unit = toml::from_str::<BlmpcParams>("horizon_entropy = \"bans\"").unwrap_err();
         assert!(bad_unit.to_string().contains("bans"), "{bad_unit}");
+        let bad_team = toml::from_str::<BlmpcParams>("team_horizon = \"rounds\"").unwrap_err();
+        assert!(bad_team.to_string().contains("rounds"), "{bad_team}");
+        assert!(bad_team.to_string().contains("team_horizon"), "{bad_team}");
     }
 }

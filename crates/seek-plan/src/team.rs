@@ -29,6 +29,8 @@ use seek_bayes::GridMap;
 use seek_core::{Cell, Grid, Motion, VisitCounts};
 use seek_policy::{Error, Plan, PlanInfo, Result, SearchState};
 
+use crate::horizon::{planning_horizon, steps_within_budget};
+use crate::params::TeamHorizon;
 use crate::policy::BlmpcPolicy;
 use crate::problem::Problem;
 use crate::solver::Solution;
@@ -61,14 +63,28 @@ pub struct TeamSolution {
 
 impl BlmpcPolicy {
     /// The team's window: the horizon of eq. (10) on the shared belief, cut by the budget.
-    fn team_horizon(&self, states: &[SearchState<'_>]) -> Result<usize> {
+    /// For two or more robots `team_horizon = "round"` counts the round's `N` measurements
+    /// in the cost `S`, and `team_max_horizon` replaces `max_horizon` as the clamp; one
+    /// robot's window is eq. (10) as the parameters give it.
+    pub fn team_horizon(&self, states: &[SearchState<'_>]) -> Result<usize> {
         let lead = states
             .first()
             .ok_or_else(|| Error::InvalidPlan("a team needs at least one robot".into()))?;
         for s in states {
             s.check()?;
         }
-        self.horizon(lead)
+        let p = self.params();
+        if states.len() == 1 {
+            return self.horizon(lead);
+        }
+        let robots = states.len() as f64;
+        let round_cost = match p.team_horizon {
+            TeamHorizon::Robot => p.measurement_cost,
+            TeamHorizon::Round => robots * p.measurement_cost,
+        };
+        let clamp = p.team_max_horizon.unwrap_or(p.max_horizon);
+        let eq10 = planning_horizon(p.kappa, round_cost, self.entropy(lead), clamp);
+        Ok(eq10.min(steps_within_budget(lead.costs, lead.budget_left)?))
     }
 
     /// What every robot's problem of one team decision shares: the window, the belief's

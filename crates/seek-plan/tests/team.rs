@@ -248,3 +248,50 @@ fn teammates_spread_out() {
     }
     assert!(apart >= 15, "only {apart} of 20 teams spread out");
 }
+
+#[test]
+fn the_round_horizon_counts_every_robots_measurement() {
+    // A uniform belief on 11 x 11: H = log2(121) = 6.918863 bits, so eq. (10) with the
+    // paper's kappa 10 and S 5 gives floor(50 / 6.918863) = 7 for one robot, and the round
+    // rule floor(10 * N * 5 / 6.918863): 14 for 2 robots (14.45), 21 for 3 (21.68), 28 for
+    // 4 (28.91), 57 for 8 (57.81), clamped to 40 and then to `team_max_horizon`.
+    let grid = Grid::new(11, 11).unwrap();
+    let world = World {
+        model: model(grid, true),
+        motion: Motion::new(Connectivity::Four, true),
+        posterior: Posterior::uniform(grid),
+        visits: VisitCounts::new(grid),
+        robot: Cell::new(5, 5),
+    };
+    let team = |robots: usize| states(&world, &vec![Cell::new(5, 5); robots]);
+    let with = |team_horizon: &str, team_max: Option<usize>| {
+        let mut text = format!("team_horizon = \"{team_horizon}\"\n");
+        if let Some(m) = team_max {
+            text.push_str(&format!("team_max_horizon = {m}\n"));
+        }
+        toml::from_str::<BlmpcParams>(&text)
+            .unwrap()
+            .validate()
+            .unwrap()
+    };
+    let robot = with("robot", None);
+    let round = with("round", None);
+    let round_10 = with("round", Some(10));
+    let horizons = |p: &BlmpcPolicy| -> Vec<usize> {
+        [1, 2, 3, 4, 8]
+            .iter()
+            .map(|&n| p.team_horizon(&team(n)).unwrap())
+            .collect()
+    };
+    assert_eq!(horizons(&robot), vec![7, 7, 7, 7, 7]);
+    assert_eq!(horizons(&round), vec![7, 14, 21, 28, 40]);
+    // The team clamp applies to teams only: one robot keeps its own eq. (10).
+    assert_eq!(horizons(&round_10), vec![7, 10, 10, 10, 10]);
+    assert_eq!(horizons(&with("robot", Some(3))), vec![7, 3, 3, 3, 3]);
+    // The plans a team gets are of that length.
+    let mut rng = Pcg64::seed_from_u64(3);
+    let plans = round.plan_team(&team(2), &mut rng).unwrap();
+    assert!(plans.iter().all(|p| p.steps.len() == 14), "{plans:?}");
+    let plans = robot.plan_team(&team(2), &mut rng).unwrap();
+    assert!(plans.iter().all(|p| p.steps.len() == 7), "{plans:?}");
+}
