@@ -122,7 +122,8 @@ pub(crate) fn teams(ws: &Workspace, quick: bool, fresh: bool) -> Result<Vec<Outp
         "`{CONFIG}`: the two Table I scenarios (101 x 101, the paper's plume and sensor, \
          `max_time` 20,000 s), every robot starting at Table I's start cell; {n} episodes per \
          row, seed 2021. `shared`: one belief, every robot's measurement fused, the policy \
-         planning for the team (BLMPC: the joint problem (11) by iterated best response; \
+         planning for the team (BLMPC: the joint problem (11) by iterated best response, its \
+         window eq. (10) with the round's N measurements as its cost, at most 10 steps; \
          expected rate: robot by robot, the cells the robots before it will search spent); \
          `independent`: each robot its own belief, the first to find the source ends the \
          search. Time: the team's clock (rounds in parallel), mean over every episode ± the \
