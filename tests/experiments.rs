@@ -224,6 +224,16 @@ fn every_policy_kind_runs_and_names_its_bad_parameters() {
         ("blmpc", "alpha = 2", "policies.p.alpha = 2"),
         ("blmpc", "solver = \"fast\"", "policies.p.solver = \"fast\""),
         (
+            "blmpc",
+            "team_horizon = \"team\"",
+            "policies.p.team_horizon = \"team\"",
+        ),
+        (
+            "blmpc",
+            "team_max_horizon = 0",
+            "policies.p.team_max_horizon = 0",
+        ),
+        (
             "expected-rate",
             "tie_tolerance = 1.0",
             "policies.p.tie_tolerance = 1.0",
