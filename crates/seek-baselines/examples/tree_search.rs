@@ -12,14 +12,17 @@
 //!
 //! Options: `--case isotropic-19|isotropic-53`, `--episodes N` (default 1000), `--seed S`
 //! (default 7, away from the committed runs' seeds), `--threads T` (default 1); each
-//! `--variant` is the inside of a TOML inline table of `tree-search` parameters.
+//! `--variant` is the inside of a TOML inline table of `tree-search` parameters, or
+//! `'rollout = M'`: one step of policy improvement over space-aware infotaxis by `M`
+//! simulated searches per move (an experiment, not a policy of the crate: its decisions cost
+//! milliseconds at isotropic-19 and a tenth of a second at isotropic-53).
 
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use seek_baselines::{SpaceAwareInfotaxis, TreeSearchParams};
 use seek_bayes::ObservationModel;
-use seek_core::{Connectivity, Grid, Motion};
+use seek_core::{Cell, Connectivity, Grid, Motion};
 use seek_field::{PlumeParams, TruncatedSensor};
 use seek_policy::{Plan, Policy, SearchState};
 use seek_sim::{
@@ -62,6 +65,80 @@ impl Policy for Recorder {
         let h = s.posterior.entropy_bits();
         self.features.lock().expect("lock").push((d, h));
         SpaceAwareInfotaxis::default().plan(s, rng)
+    }
+}
+
+/// One step of policy improvement by rollout (Bertsekas): each move's expected steps to the
+/// source estimated by `rollouts` simulated searches that take the move and then follow
+/// space-aware infotaxis, the source of each drawn from the belief; the move with the fewest
+/// is taken. The same random streams for every move (common random numbers), so the
+/// comparison between moves is paired.
+#[derive(Debug)]
+struct Rollout {
+    rollouts: u64,
+    cap: usize,
+}
+
+impl Rollout {
+    /// Steps of one simulated search from `posterior` at `robot` that first steps to `next`.
+    fn simulate(
+        &self,
+        s: &SearchState<'_>,
+        next: Cell,
+        rng: &mut rand_pcg::Pcg64,
+    ) -> seek_policy::Result<usize> {
+        let source = s.posterior.sample(rng);
+        let mut posterior = s.posterior.clone();
+        let mut visits = s.visits.clone();
+        let base = SpaceAwareInfotaxis::default();
+        let mut at = next;
+        for step in 1..=self.cap {
+            if at == source {
+                return Ok(step);
+            }
+            posterior
+                .observe_absence(at, 1.0)
+                .map_err(|e| seek_policy::Error::InvalidPlan(e.to_string()))?;
+            visits.visit(at);
+            let z = s.model.sensor().sample(s.model.rate(source, at), rng);
+            posterior
+                .update(s.model, at, z)
+                .map_err(|e| seek_policy::Error::InvalidPlan(e.to_string()))?;
+            let state = SearchState::new(s.model, s.motion, &posterior, at, &visits)?;
+            at = base.plan(&state, rng)?.steps[0];
+        }
+        Ok(self.cap)
+    }
+}
+
+impl Policy for Rollout {
+    fn plan(&self, s: &SearchState<'_>, rng: &mut dyn rand::Rng) -> seek_policy::Result<Plan> {
+        let seed = rng.next_u64();
+        let grid = s.posterior.grid();
+        // The base policy's own move, and every move's rollouts on the same streams.
+        let own = SpaceAwareInfotaxis::default().plan(s, rng)?.steps[0];
+        let runs = |next: Cell| -> seek_policy::Result<Vec<f64>> {
+            (0..self.rollouts)
+                .map(|m| {
+                    let mut r = rand_pcg::Pcg64::new(u128::from(seed), u128::from(m) * 2 + 1);
+                    Ok(self.simulate(s, next, &mut r)? as f64)
+                })
+                .collect()
+        };
+        let base = runs(own)?;
+        let mut best = (0.0, own);
+        for (_, next) in s.motion.successors(grid, s.robot) {
+            if next == own {
+                continue;
+            }
+            let diff: Vec<f64> = runs(next)?.iter().zip(&base).map(|(a, b)| a - b).collect();
+            let (dm, dci) = mean_ci(&diff);
+            // Leave the base policy's move only for one better beyond the estimate's noise.
+            if dm + dci < 0.0 && dm < best.0 {
+                best = (dm, next);
+            }
+        }
+        Ok(Plan::new(vec![best.1]))
     }
 }
 
@@ -222,6 +299,23 @@ fn main() -> Result<(), Error> {
                 t.elapsed().as_secs_f64()
             );
             for v in variants {
+                if let Some(m) = v.strip_prefix("rollout = ") {
+                    let policy = Rollout {
+                        rollouts: m.trim().parse()?,
+                        cap: 4 * scenario.max_steps(),
+                    };
+                    let t = Instant::now();
+                    let s = steps(&scenario, &case, &policy, episodes, seed, threads)?;
+                    let (m, ci) = mean_ci(&s);
+                    let diff: Vec<f64> = s.iter().zip(&base).map(|(a, b)| a - b).collect();
+                    let (dm, dci) = mean_ci(&diff);
+                    println!(
+                        "{case} {v}: {m:.3} ± {ci:.3}, paired difference {dm:+.3} ± {dci:.3} ({:+.1}%) ({:.1} s)",
+                        100.0 * dm / mean_ci(&base).0,
+                        t.elapsed().as_secs_f64()
+                    );
+                    continue;
+                }
                 let table: toml::Table = toml::from_str(&format!("p = {{ {v} }}"))?;
                 let params: TreeSearchParams = table["p"].clone().try_into()?;
                 let policy = params.validate()?;
