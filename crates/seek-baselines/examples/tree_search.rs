@@ -299,33 +299,26 @@ fn main() -> Result<(), Error> {
                 t.elapsed().as_secs_f64()
             );
             for v in variants {
-                if let Some(m) = v.strip_prefix("rollout = ") {
-                    let policy = Rollout {
-                        rollouts: m.trim().parse()?,
-                        cap: 4 * scenario.max_steps(),
+                let (label, policy): (String, Box<dyn Policy>) =
+                    if let Some(m) = v.strip_prefix("rollout = ") {
+                        let rollouts = m.trim().parse()?;
+                        let cap = 4 * scenario.max_steps();
+                        (v.clone(), Box::new(Rollout { rollouts, cap }))
+                    } else {
+                        let table: toml::Table = toml::from_str(&format!("p = {{ {v} }}"))?;
+                        let params: TreeSearchParams = table["p"].clone().try_into()?;
+                        (
+                            format!("tree-search {{ {v} }}"),
+                            Box::new(params.validate()?),
+                        )
                     };
-                    let t = Instant::now();
-                    let s = steps(&scenario, &case, &policy, episodes, seed, threads)?;
-                    let (m, ci) = mean_ci(&s);
-                    let diff: Vec<f64> = s.iter().zip(&base).map(|(a, b)| a - b).collect();
-                    let (dm, dci) = mean_ci(&diff);
-                    println!(
-                        "{case} {v}: {m:.3} ± {ci:.3}, paired difference {dm:+.3} ± {dci:.3} ({:+.1}%) ({:.1} s)",
-                        100.0 * dm / mean_ci(&base).0,
-                        t.elapsed().as_secs_f64()
-                    );
-                    continue;
-                }
-                let table: toml::Table = toml::from_str(&format!("p = {{ {v} }}"))?;
-                let params: TreeSearchParams = table["p"].clone().try_into()?;
-                let policy = params.validate()?;
                 let t = Instant::now();
-                let s = steps(&scenario, &case, &policy, episodes, seed, threads)?;
+                let s = steps(&scenario, &case, policy.as_ref(), episodes, seed, threads)?;
                 let (m, ci) = mean_ci(&s);
                 let diff: Vec<f64> = s.iter().zip(&base).map(|(a, b)| a - b).collect();
                 let (dm, dci) = mean_ci(&diff);
                 println!(
-                    "{case} tree-search {{ {v} }}: {m:.3} ± {ci:.3}, paired difference {dm:+.3} ± {dci:.3} ({:+.1}%) ({:.1} s)",
+                    "{case} {label}: {m:.3} ± {ci:.3}, paired difference {dm:+.3} ± {dci:.3} ({:+.1}%) ({:.1} s)",
                     100.0 * dm / mean_ci(&base).0,
                     t.elapsed().as_secs_f64()
                 );
