@@ -118,7 +118,19 @@ impl BlmpcPolicy {
 
     fn horizon_with_entropy(&self, state: &SearchState<'_>, entropy: f64) -> Result<usize> {
         let p = &self.params;
-        let eq10 = planning_horizon(p.kappa, p.measurement_cost, entropy, p.max_horizon);
+        self.window(state, entropy, p.measurement_cost, p.max_horizon)
+    }
+
+    /// Eq. (10) with the measurement cost `cost` and the clamp `clamp`, cut by the budget:
+    /// one robot's window, or a team's (`team.rs`).
+    pub(crate) fn window(
+        &self,
+        state: &SearchState<'_>,
+        entropy: f64,
+        cost: f64,
+        clamp: usize,
+    ) -> Result<usize> {
+        let eq10 = planning_horizon(self.params.kappa, cost, entropy, clamp);
         Ok(eq10.min(steps_within_budget(state.costs, state.budget_left)?))
     }
 

@@ -29,7 +29,6 @@ use seek_bayes::GridMap;
 use seek_core::{Cell, Grid, Motion, VisitCounts};
 use seek_policy::{Error, Plan, PlanInfo, Result, SearchState};
 
-use crate::horizon::{planning_horizon, steps_within_budget};
 use crate::params::TeamHorizon;
 use crate::policy::BlmpcPolicy;
 use crate::problem::Problem;
@@ -73,18 +72,22 @@ impl BlmpcPolicy {
         for s in states {
             s.check()?;
         }
-        let p = self.params();
         if states.len() == 1 {
             return self.horizon(lead);
         }
-        let robots = states.len() as f64;
-        let round_cost = match p.team_horizon {
-            TeamHorizon::Robot => p.measurement_cost,
-            TeamHorizon::Round => robots * p.measurement_cost,
+        let p = self.params();
+        // The measurements one round's cost counts: one (`"robot"`) or every robot's.
+        let measurements = match p.team_horizon {
+            TeamHorizon::Robot => 1.0,
+            TeamHorizon::Round => states.len() as f64,
         };
         let clamp = p.team_max_horizon.unwrap_or(p.max_horizon);
-        let eq10 = planning_horizon(p.kappa, round_cost, self.entropy(lead), clamp);
-        Ok(eq10.min(steps_within_budget(lead.costs, lead.budget_left)?))
+        self.window(
+            lead,
+            self.entropy(lead),
+            measurements * p.measurement_cost,
+            clamp,
+        )
     }
 
     /// What every robot's problem of one team decision shares: the window, the belief's
