@@ -70,9 +70,10 @@ impl Policy for Recorder {
 
 /// One step of policy improvement by rollout (Bertsekas): each move's expected steps to the
 /// source estimated by `rollouts` simulated searches that take the move and then follow
-/// space-aware infotaxis, the source of each drawn from the belief; the move with the fewest
-/// is taken. The same random streams for every move (common random numbers), so the
-/// comparison between moves is paired.
+/// space-aware infotaxis, the source of each drawn from the belief. The same random streams
+/// for every move (common random numbers), so the comparison between moves is paired, and
+/// space-aware infotaxis's own move is left only for one fewer steps beyond the 95% interval
+/// of the paired differences.
 #[derive(Debug)]
 struct Rollout {
     rollouts: u64,
@@ -80,7 +81,7 @@ struct Rollout {
 }
 
 impl Rollout {
-    /// Steps of one simulated search from `posterior` at `robot` that first steps to `next`.
+    /// Steps of one simulated search from the state `s` that first steps to `next`.
     fn simulate(
         &self,
         s: &SearchState<'_>,
