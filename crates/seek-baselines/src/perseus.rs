@@ -45,6 +45,12 @@
 //! start, grid, sensor or field is refused. Its cost grows with the grid's cells squared
 //! (the likelihood table, `outcomes x cells x cells` doubles, and every backup's dot
 //! products), so the grid is limited to [`MAX_CELLS`] cells.
+//!
+//! With `frame = "offset"` the sets are one, over the source's offset from the robot and
+//! shared by every cell (`perseus_offset.rs`, after Heinonen et al., PRE 2023): the same
+//! points, backups and policy, every point teaching the one set, plans valued as if the
+//! grid had no walls; for a likelihood that depends on the offset only (checked), grids up
+//! to [`MAX_OFFSET_CELLS`] cells.
 
 use std::sync::{Arc, OnceLock};
 
@@ -58,11 +64,16 @@ use seek_policy::{Plan, Policy, SearchState};
 
 use crate::SpaceAwareInfotaxis;
 use crate::choice::{DEFAULT_TIE_TOLERANCE, best_step, check_tie_tolerance};
+use crate::perseus_offset::OffsetSets;
 
 /// The largest grid the solver takes (cells): the likelihood table of a 40 x 40 grid with
 /// four outcomes holds 10 million doubles, and every backup costs `cells` multiply-adds per
 /// outcome, successor and alpha vector.
 pub const MAX_CELLS: usize = 1600;
+
+/// The largest grid the solver takes in the offset frame (cells): isotropic-53's 2,809 and
+/// a little more; the belief points, `cells` doubles each, are then what fills memory.
+pub const MAX_OFFSET_CELLS: usize = 4096;
 
 /// The most measurement outcomes the solver tabulates.
 pub(crate) const MAX_OUTCOMES: u32 = 8;
@@ -81,6 +92,26 @@ pub enum FirstMeasurement {
     /// From the predictive conditioned on a hit (`z >= 1`), as the isotropic benchmark's
     /// `initial_measurement = "positive"`.
     Positive,
+}
+
+/// Which alpha vectors the solve keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Frame {
+    /// A set per robot cell over the source cells: exact at the walls, each set learning
+    /// from the points at its cell only.
+    #[default]
+    Cell,
+    /// One set over the source's offset from the robot, shared by every cell (Heinonen et
+    /// al. 2023): every point teaches it, plans valued as if the grid had no walls. Needs a
+    /// likelihood that depends on the offset only.
+    Offset,
+}
+
+impl Frame {
+    fn is_cell(&self) -> bool {
+        *self == Self::Cell
+    }
 }
 
 /// Parameters of [`Perseus`] (`kind = "perseus"`).
@@ -104,6 +135,9 @@ pub struct PerseusParams {
     pub exploration: f64,
     /// How the simulated searches' first measurement is drawn; default `"any"`.
     pub first_measurement: FirstMeasurement,
+    /// The sets' frame, `"cell"` or `"offset"`; default `"cell"`.
+    #[serde(skip_serializing_if = "Frame::is_cell")]
+    pub frame: Frame,
     /// Seed of the simulated searches and of Perseus' draws; default `0`.
     pub seed: u64,
     /// Relative tolerance under which two candidates' values tie (the crate's tie rule);
@@ -120,6 +154,7 @@ impl Default for PerseusParams {
             stages: 150,
             exploration: 0.1,
             first_measurement: FirstMeasurement::Any,
+            frame: Frame::Cell,
             seed: 0,
             tie_tolerance: DEFAULT_TIE_TOLERANCE,
         }
@@ -201,8 +236,11 @@ pub struct Solution {
     outcomes: usize,
     /// `L(z | at, s)` at `[(z * n + at) * n + s]`.
     likelihood: Vec<f64>,
-    /// The alpha vectors of each robot cell, concatenated (`n` values each).
+    /// The alpha vectors of each robot cell, concatenated (`n` values each); empty in the
+    /// offset frame.
     alphas: Vec<Vec<f64>>,
+    /// The offset frame's shared set.
+    offset: Option<OffsetSets>,
     /// Belief points the solve used.
     pub belief_points: usize,
     /// Stages run (fewer than asked when the values converged).
@@ -219,9 +257,15 @@ impl Solution {
         let model = state.model;
         let grid = model.grid();
         let n = grid.len();
-        if n > MAX_CELLS {
+        let frame = params.frame;
+        let limit = match frame {
+            Frame::Cell => MAX_CELLS,
+            Frame::Offset => MAX_OFFSET_CELLS,
+        };
+        if n > limit {
             return Err(format!(
-                "perseus: the grid has {n} cells, more than the {MAX_CELLS} the solver takes"
+                "perseus: the grid has {n} cells, more than the {limit} the solver takes in the {} frame",
+                if frame.is_cell() { "cell" } else { "offset" }
             ));
         }
         let outcomes = model.outcome_count();
@@ -231,9 +275,15 @@ impl Solution {
             ));
         }
         let outcomes = outcomes as usize;
-        let mut likelihood = vec![0.0; outcomes * n * n];
+        let offset = match frame {
+            Frame::Cell => None,
+            Frame::Offset => Some(OffsetSets::new(model, state.detection)?),
+        };
+        // The offset frame has its own table.
+        let tabulated = if offset.is_some() { 0 } else { n };
+        let mut likelihood = vec![0.0; outcomes * tabulated * tabulated];
         for z in 0..outcomes {
-            for at in grid.cells() {
+            for at in grid.cells().take(tabulated) {
                 let rows = model.likelihoods(z as u32, at);
                 let base = (z * n + grid.index(at)) * n;
                 for y in 0..grid.height() {
@@ -248,10 +298,14 @@ impl Solution {
             detection: state.detection,
             outcomes,
             likelihood,
-            alphas: grid
-                .cells()
-                .map(|x| sweep_alpha(grid, state.motion, x))
-                .collect::<Result<_, _>>()?,
+            alphas: if offset.is_some() {
+                Vec::new()
+            } else {
+                grid.cells()
+                    .map(|x| sweep_alpha(grid, state.motion, x))
+                    .collect::<Result<_, _>>()?
+            },
+            offset,
             belief_points: 0,
             stages: 0,
             start_value: 0.0,
@@ -267,7 +321,18 @@ impl Solution {
             };
             collect_beliefs(params, state, round, &guide, &mut beliefs, &mut firsts)
                 .map_err(|e| e.to_string())?;
-            solution.solve_round(params, round, state.motion, &beliefs, &firsts);
+            if let Some(sets) = solution.offset.as_mut() {
+                solution.stages += sets.solve_round(
+                    params,
+                    round,
+                    state.motion,
+                    &beliefs,
+                    &firsts,
+                    &mut solution.stage_values,
+                );
+            } else {
+                solution.solve_round(params, round, state.motion, &beliefs, &firsts);
+            }
         }
         solution.belief_points = beliefs.len();
         let values: Vec<f64> = firsts
@@ -334,7 +399,10 @@ impl Solution {
         best_step(state, tie_tolerance, 1.0, |cells| {
             Ok(cells
                 .iter()
-                .map(|&c| self.step_value(grid.index(c), &b, &mut w))
+                .map(|&c| match &self.offset {
+                    Some(sets) => sets.step_value(c, &b),
+                    None => self.step_value(grid.index(c), &b, &mut w),
+                })
                 .collect())
         })
     }
@@ -428,7 +496,10 @@ impl Solution {
 
     /// `V(x, b)`: the expected steps left of the best plan of the set.
     fn value_at(&self, x: usize, b: &[f64]) -> f64 {
-        self.argmin(x, b).1
+        match &self.offset {
+            Some(sets) => sets.value_at(self.grid.cell(x), b),
+            None => self.argmin(x, b).1,
+        }
     }
 
     /// `Q(x')`: one step to `next`, then the best plan for each outcome, at the belief `b`.
@@ -463,7 +534,10 @@ impl Solution {
     /// Alpha vectors in all cells' sets.
     #[must_use]
     pub fn alpha_count(&self) -> usize {
-        self.alphas.iter().map(|a| a.len() / self.grid.len()).sum()
+        match &self.offset {
+            Some(sets) => sets.alpha_count(),
+            None => self.alphas.iter().map(|a| a.len() / self.grid.len()).sum(),
+        }
     }
 
     /// Whether `state` is of the scenario solved for.
@@ -504,6 +578,9 @@ impl Solution {
     fn same_model(&self, model: &ObservationModel) -> bool {
         if model.outcome_count() as usize != self.outcomes {
             return false;
+        }
+        if let Some(sets) = &self.offset {
+            return sets.same_likelihood(model, self.start);
         }
         let at = self.grid.index(self.start);
         (0..self.outcomes).all(|z| {

@@ -6,11 +6,11 @@ use std::sync::Arc;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use seek_baselines::{
-    FirstMeasurement, PerseusParams, SpaceAwareInfotaxisParams, TreeSearchParams,
+    FirstMeasurement, PerseusFrame, PerseusParams, SpaceAwareInfotaxisParams, TreeSearchParams,
 };
 use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
-use seek_field::{PlumeParams, TruncatedSensor};
+use seek_field::{Field, PlumeParams, TruncatedSensor};
 use seek_policy::{Policy, SearchState};
 
 fn model(w: usize, h: usize, categories: u32) -> ObservationModel {
@@ -248,6 +248,138 @@ fn bad_parameters_name_the_key_and_the_value() {
         assert!(err.contains(key), "{table}: {err}");
     }
     assert!(toml::from_str::<PerseusParams>("first_measurement = \"some\"").is_err());
+    let err = toml::from_str::<PerseusParams>("frame = \"world\"")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("world") && err.contains("cell") && err.contains("offset"),
+        "{err}"
+    );
+}
+
+fn offset(episodes: usize) -> PerseusParams {
+    PerseusParams {
+        frame: PerseusFrame::Offset,
+        ..params(episodes)
+    }
+}
+
+#[test]
+fn the_offset_frame_reaches_the_brute_force_optimum_on_a_small_grid() {
+    // The shared set values plans as if the grid had no walls, which on 3 x 2 no plan
+    // gains from (a step off the grid finds nothing and sees less): with the points of 400
+    // searches its value of the start is the bounded search's optimum.
+    let m = model(3, 2, 2);
+    let visits = VisitCounts::new(m.grid());
+    let policy = offset(400).validate().unwrap();
+    for z0 in 0..2 {
+        let (pi, at) = start(&m, z0);
+        let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
+        let solution = policy.solution(&state).unwrap();
+        let exact = optimum(&m, &pi, at, 9);
+        let value = solution.value(&state);
+        assert!(
+            (value - exact).abs() <= 1e-9,
+            "z0 = {z0}: {value} against the optimum {exact}"
+        );
+    }
+    // The companion: one search's points leave it above.
+    let policy = PerseusParams {
+        exploration: 0.0,
+        ..offset(1)
+    }
+    .validate()
+    .unwrap();
+    let (pi, at) = start(&m, 1);
+    let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
+    let value = policy.solution(&state).unwrap().value(&state);
+    let exact = optimum(&m, &pi, at, 9);
+    assert!(value > exact + 1e-3, "{value} vs the optimum {exact}");
+}
+
+#[test]
+fn the_offset_frame_is_the_same_in_every_solve_and_only_falls() {
+    let m = model(5, 5, 3);
+    let visits = VisitCounts::new(m.grid());
+    let at = m.grid().center();
+    let mut pi = Posterior::uniform_except(m.grid(), &[at]).unwrap();
+    pi.update(&m, at, 1).unwrap();
+    let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
+    let one_round = PerseusParams {
+        rounds: 1,
+        stages: 20,
+        ..offset(50)
+    };
+    let solve = || {
+        let policy = one_round.clone().validate().unwrap();
+        let plan = policy
+            .plan(&state, &mut Pcg64Mcg::seed_from_u64(1))
+            .unwrap();
+        let s = policy.solution(&state).unwrap();
+        (
+            plan.steps,
+            s.value(&state),
+            s.alpha_count(),
+            s.stage_values.clone(),
+        )
+    };
+    let first = solve();
+    let again = std::thread::scope(|s| s.spawn(solve).join().unwrap());
+    assert_eq!(first, again);
+    let values = &first.3;
+    assert!(values.len() > 2, "{values:?}");
+    assert!(values.windows(2).all(|w| w[1] <= w[0]), "{values:?}");
+    // A different seed draws other points and other stages: the equality above is not
+    // one of a solve that ignores its draws.
+    let other = PerseusParams {
+        seed: 1,
+        ..one_round.clone()
+    }
+    .validate()
+    .unwrap();
+    assert_ne!(other.solution(&state).unwrap().stage_values, first.3);
+}
+
+/// A field whose rate grows with the robot's column: not a function of the offset.
+#[derive(Debug)]
+struct Slope;
+
+impl Field for Slope {
+    fn rate(&self, source: Cell, at: Cell) -> f64 {
+        let d = source.x.abs_diff(at.x) + source.y.abs_diff(at.y);
+        (1.0 + 0.1 * at.x as f64) / (1.0 + d as f64)
+    }
+
+    fn rate_at_offset(&self, _dx: i64, _dy: i64) -> Option<f64> {
+        None
+    }
+}
+
+#[test]
+fn the_offset_frame_refuses_a_field_that_is_not_a_function_of_the_offset() {
+    let grid = Grid::new(4, 3).unwrap();
+    let m = ObservationModel::new(
+        grid,
+        Arc::new(Slope),
+        Arc::new(TruncatedSensor::new(1.0, 3).unwrap()),
+    )
+    .unwrap();
+    let visits = VisitCounts::new(grid);
+    let at = Cell::new(0, 0);
+    let pi = Posterior::uniform_except(grid, &[at]).unwrap();
+    let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
+    let err = offset(5)
+        .validate()
+        .unwrap()
+        .solution(&state)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("frame = \"offset\"") && err.contains("offset from the robot"),
+        "{err}"
+    );
+    // The cell frame takes it.
+    params(5).validate().unwrap().solution(&state).unwrap();
 }
 
 #[test]

@@ -1,0 +1,623 @@
+//! Perseus in the source's offset from the robot (`frame = "offset"`): one set of alpha
+//! vectors shared by every robot cell, each alpha a value of the offset `d = s - x` of the
+//! source `s` from the robot `x`, as Heinonen et al. (PRE 2023) and Loisy & Heinonen (EPJ E
+//! 2023) solve these searches.
+//!
+//! Where the field's likelihood depends on the source's offset only (a plume with or
+//! without wind, no walls in the field), a conditional plan "step by `delta`, then follow
+//! plan `i_z` after outcome `z`" has a cost that depends on the offset only too, in a world
+//! without walls:
+//!
+//! ```text
+//! alpha(d) = 1 + m(d') sum_z L(z | d') alpha_{i_z}(d'),   d' = d - delta,
+//! m(d') = 1 - detection [d' = 0]
+//! ```
+//!
+//! and the value of a belief `b` with the robot at `x` is `V(x, b) = min_i sum_s b(s)
+//! alpha_i(s - x)`. Every belief point, wherever its robot stands, then teaches the one set:
+//! the data each cell's own set lacks in the exact frame. The price is the walls: a plan
+//! is valued as if it could step off the grid, and the steps of a backup are the robot's
+//! legal steps at the point only. The offsets span `(2W - 1) x (2H - 1)` (every offset of
+//! a source from a robot on the grid); a backup's continuation that would leave that range
+//! (only a plan that has left the grid reaches it) is valued at the largest first-visit
+//! step of the initial plans, so such plans are never preferred.
+//!
+//! The initial set is the plans "walk to the offset `c` (along x, then along y), then
+//! spiral out" (one step along +x, one along +y, two along -x, two along -y, three along
+//! +x, ...) for every `c` of even coordinates, each offset valued at the step the plan
+//! first enters it; they stay in every stage's set, so that a belief no point resembles is
+//! still valued no worse than walking to some offset and spiralling (without them a search
+//! could loop by a wall on beliefs whose plans all leave the grid). Every later alpha is
+//! the exact cost, in the world without walls, of a plan built from them (but for the
+//! continuations out of range above), so the values only fall from stage to stage.
+//!
+//! A stage is Perseus's (Spaan & Vlassis, JAIR 2005) on the one set: belief points drawn in
+//! turn from those whose value has not yet improved on the last stage's, each backed up
+//! (the backup kept, or else the last stage's best alpha there) and every point's value
+//! lowered by it, until every point has improved or kept its value. The draws come from one
+//! ChaCha8 stream per round and stage; the points' values are computed in parallel chunks
+//! and gathered in point order, so the sets are the same on every thread count.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use seek_bayes::ObservationModel;
+use seek_core::{Cell, Grid, Motion};
+
+use crate::PerseusParams;
+
+/// Relative tolerance of the check that the field's likelihood depends on the offset only.
+const INVARIANCE_TOLERANCE: f64 = 1e-12;
+
+/// The sets' values converge when no belief point's value falls by more than this (steps)
+/// over [`CALM_STAGES`] stages in a row (a stage whose first drawn point's backup improves
+/// nothing keeps every value, by chance: the set is small and each point drawn ends it).
+const CONVERGED: f64 = 1e-9;
+
+/// Stages in a row without a fall that end the solve.
+const CALM_STAGES: usize = 10;
+
+/// The shared alpha-vector set over offsets, and the offset likelihoods.
+#[derive(Debug)]
+pub(crate) struct OffsetSets {
+    grid: Grid,
+    /// Offset grid width `2W - 1`.
+    ow: usize,
+    /// Offsets, `(2W - 1)(2H - 1)`.
+    len: usize,
+    detection: f64,
+    outcomes: usize,
+    /// `L(z | d)` at `[z * len + index(d)]`.
+    likelihood: Vec<f64>,
+    /// The alpha vectors, concatenated (`len` values each).
+    alphas: Vec<f64>,
+    /// The value of a continuation outside the offset range.
+    outside: f64,
+    /// The initial plans, the set's first alphas in every stage.
+    initial: usize,
+}
+
+impl OffsetSets {
+    /// The offset likelihoods of `model` and the initial plans.
+    ///
+    /// # Errors
+    /// A field whose likelihood is not a function of the source's offset from the robot
+    /// (to [`INVARIANCE_TOLERANCE`]).
+    pub(crate) fn new(model: &ObservationModel, detection: f64) -> Result<Self, String> {
+        let grid = model.grid();
+        let (w, h) = (grid.width(), grid.height());
+        let (ow, oh) = (2 * w - 1, 2 * h - 1);
+        let len = ow * oh;
+        let outcomes = model.outcome_count() as usize;
+        let mut likelihood = vec![f64::NAN; outcomes * len];
+        // The four corners' likelihoods cover every offset.
+        let corners = [
+            Cell::new(0, 0),
+            Cell::new(w - 1, 0),
+            Cell::new(0, h - 1),
+            Cell::new(w - 1, h - 1),
+        ];
+        for z in 0..outcomes {
+            for &at in &corners {
+                let rows = model.likelihoods(z as u32, at);
+                for y in 0..h {
+                    let base = z * len + row_start(w, h, at, y);
+                    likelihood[base..base + w].copy_from_slice(rows.row(y));
+                }
+            }
+        }
+        let sets = Self {
+            grid,
+            ow,
+            len,
+            detection,
+            outcomes,
+            likelihood,
+            alphas: Vec::new(),
+            outside: 0.0,
+            initial: 0,
+        };
+        // Every robot cell's likelihood must be the table's, shifted.
+        for at in grid.cells() {
+            if let Some((z, source, got, want)) = sets.mismatch(model, at) {
+                return Err(format!(
+                    "perseus: frame = \"offset\" needs a likelihood that depends only on the source's offset from the robot; outcome {z} with the robot at ({}, {}) and the source at ({}, {}) is {got}, at the same offset from a corner {want}",
+                    at.x, at.y, source.x, source.y
+                ));
+            }
+        }
+        let (alphas, outside) = initial_set(w, h);
+        Ok(Self {
+            initial: alphas.len() / len,
+            alphas,
+            outside,
+            ..sets
+        })
+    }
+
+    /// The first outcome and source where `model`'s likelihood with the robot at `at`
+    /// differs from the table's by more than [`INVARIANCE_TOLERANCE`], with both values.
+    fn mismatch(&self, model: &ObservationModel, at: Cell) -> Option<(usize, Cell, f64, f64)> {
+        let (w, h) = (self.grid.width(), self.grid.height());
+        for z in 0..self.outcomes {
+            let rows = model.likelihoods(z as u32, at);
+            let l = self.lik(z);
+            for y in 0..h {
+                let base = row_start(w, h, at, y);
+                for (x, (&got, &want)) in rows.row(y).iter().zip(&l[base..base + w]).enumerate() {
+                    if (got - want).abs() > INVARIANCE_TOLERANCE * want.abs().max(got.abs()) {
+                        return Some((z, Cell::new(x, y), got, want));
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    /// Whether `model`'s likelihood with the robot at `at` is the table's.
+    pub(crate) fn same_likelihood(&self, model: &ObservationModel, at: Cell) -> bool {
+        model.outcome_count() as usize == self.outcomes && self.mismatch(model, at).is_none()
+    }
+
+    /// `L(z | .)` over the offsets.
+    fn lik(&self, z: usize) -> &[f64] {
+        &self.likelihood[z * self.len..(z + 1) * self.len]
+    }
+
+    /// Alpha vectors in the set.
+    pub(crate) fn alpha_count(&self) -> usize {
+        self.alphas.len() / self.len
+    }
+
+    /// `sum_s w(s) alpha(s - x)`.
+    fn dot_at(&self, w: &[f64], alpha: &[f64], x: Cell) -> f64 {
+        let (gw, gh) = (self.grid.width(), self.grid.height());
+        let mut sum = 0.0;
+        for y in 0..gh {
+            let base = row_start(gw, gh, x, y);
+            sum += dot(&w[y * gw..(y + 1) * gw], &alpha[base..base + gw]);
+        }
+        sum
+    }
+
+    /// The index and value of the set's best alpha for the weights `w` at robot `x`.
+    fn argmin(&self, w: &[f64], x: Cell) -> (usize, f64) {
+        let mut best = (0, f64::INFINITY);
+        for (i, a) in self.alphas.chunks_exact(self.len).enumerate() {
+            let v = self.dot_at(w, a, x);
+            if v < best.1 {
+                best = (i, v);
+            }
+        }
+        best
+    }
+
+    /// `V(x, b)`.
+    pub(crate) fn value_at(&self, x: Cell, b: &[f64]) -> f64 {
+        self.argmin(b, x).1
+    }
+
+    /// `Q(x')`: one step to `next`, then the best plan for each outcome, at the belief `b`;
+    /// `chosen` is handed the best alpha's index for each outcome in turn.
+    fn step(&self, next: Cell, b: &[f64], mut chosen: impl FnMut(usize)) -> f64 {
+        let mut queries = Vec::with_capacity(self.outcomes);
+        self.push_weights(next, b, &mut queries);
+        let mut q = 1.0;
+        for (i, v) in self.best_of(&queries, 0..self.alpha_count()) {
+            q += v;
+            chosen(i);
+        }
+        q
+    }
+
+    /// For each outcome `z` in turn, the weights `b(s) m(s - next) L(z | s - next)` of the
+    /// step to `next`, with `next`, pushed onto `queries`.
+    fn push_weights(&self, next: Cell, b: &[f64], queries: &mut Vec<(Cell, Vec<f64>)>) {
+        let (gw, gh) = (self.grid.width(), self.grid.height());
+        for z in 0..self.outcomes {
+            let l = self.lik(z);
+            let mut w = vec![0.0; self.grid.len()];
+            for y in 0..gh {
+                let base = row_start(gw, gh, next, y);
+                for ((w, b), l) in w[y * gw..(y + 1) * gw]
+                    .iter_mut()
+                    .zip(&b[y * gw..(y + 1) * gw])
+                    .zip(&l[base..base + gw])
+                {
+                    *w = b * l;
+                }
+            }
+            w[self.grid.index(next)] *= 1.0 - self.detection;
+            queries.push((next, w));
+        }
+    }
+
+    /// For each `(robot, weights)` query, the index and value of the best alpha of the
+    /// set's `range` (the lowest index among equals). Query by query over the alphas: the
+    /// weights stay in cache and the set streams in order, which measured faster than
+    /// taking every query's dot product with one alpha at a time.
+    fn best_of(
+        &self,
+        queries: &[(Cell, Vec<f64>)],
+        range: std::ops::Range<usize>,
+    ) -> Vec<(usize, f64)> {
+        queries
+            .iter()
+            .map(|(x, w)| {
+                let mut best = (range.start, f64::INFINITY);
+                for i in range.clone() {
+                    let v = self.dot_at(w, &self.alphas[i * self.len..(i + 1) * self.len], *x);
+                    if v < best.1 {
+                        best = (i, v);
+                    }
+                }
+                best
+            })
+            .collect()
+    }
+
+    /// `Q(x')` of [`OffsetSets::step`] without the plan.
+    pub(crate) fn step_value(&self, next: Cell, b: &[f64]) -> f64 {
+        self.step(next, b, |_| {})
+    }
+
+    /// The alpha of the best legal step from `x` at `b` and the best next plan for each
+    /// outcome (module docs).
+    fn backup(&self, x: Cell, b: &[f64], motion: Motion) -> Vec<f64> {
+        // Every successor's and outcome's weights, then their best alphas in one parallel
+        // pass over the set.
+        let successors: Vec<Cell> = motion.successors(self.grid, x).map(|(_, c)| c).collect();
+        let mut queries = Vec::with_capacity(successors.len() * self.outcomes);
+        for &next in &successors {
+            self.push_weights(next, b, &mut queries);
+        }
+        let found = self.argmins(&queries);
+        let mut best: Option<(f64, Cell, Vec<usize>)> = None;
+        for (k, &next) in successors.iter().enumerate() {
+            let mine = &found[k * self.outcomes..(k + 1) * self.outcomes];
+            let q = 1.0 + mine.iter().map(|(_, v)| v).sum::<f64>();
+            if best.as_ref().is_none_or(|(bq, _, _)| q < *bq) {
+                best = Some((q, next, mine.iter().map(|(i, _)| *i).collect()));
+            }
+        }
+        let (_, next, choice) = best.expect("every cell has a successor");
+        let (dx, dy) = (
+            next.x as isize - x.x as isize,
+            next.y as isize - x.y as isize,
+        );
+        let (gw, gh) = (self.grid.width() as isize, self.grid.height() as isize);
+        let ow = self.ow as isize;
+        let oh = 2 * gh - 1;
+        let centre = ((gh - 1) * ow + (gw - 1)) as usize;
+        let mut alpha = vec![self.outside; self.len];
+        for oy in 0..oh {
+            let sy = oy - dy;
+            if !(0..oh).contains(&sy) {
+                continue;
+            }
+            for ox in 0..ow {
+                let sx = ox - dx;
+                if !(0..ow).contains(&sx) {
+                    continue;
+                }
+                let from = (sy * ow + sx) as usize;
+                let mut v = 0.0;
+                for (z, &i) in choice.iter().enumerate() {
+                    v += self.likelihood[z * self.len + from] * self.alphas[i * self.len + from];
+                }
+                if from == centre {
+                    v *= 1.0 - self.detection;
+                }
+                alpha[(oy * ow + ox) as usize] = 1.0 + v;
+            }
+        }
+        alpha
+    }
+
+    /// Perseus's stages on `points` (robot cell, normalised belief) until the values
+    /// converge or `params.stages` ran (drawing from `params.seed`'s streams); the mean value of the `firsts` points after each stage is
+    /// pushed onto `stage_values`. Returns the stages run.
+    pub(crate) fn solve_round(
+        &mut self,
+        params: &PerseusParams,
+        round: usize,
+        motion: Motion,
+        points: &[(usize, Vec<f64>)],
+        firsts: &[usize],
+        stage_values: &mut Vec<f64>,
+    ) -> usize {
+        let mut values = self.values(points, &self.alphas);
+        // The initial plans stay in every stage's set, so that no belief is valued worse
+        // than they value it (module docs).
+        let initial = self.alphas[..self.initial * self.len].to_vec();
+        let initial_values = self.values(points, &initial);
+        let mut run = 0;
+        let mut calm = 0;
+        for stage in 0..params.stages {
+            let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+            rng.set_stream((1 << 63) | ((round as u64) << 32) | stage as u64);
+            // Perseus's stage over the backed-up alphas, as without the initial plans;
+            // they join the set, and the points' values, at the stage's end.
+            let mut set = initial.clone();
+            let mut new_values = vec![f64::INFINITY; points.len()];
+            let mut todo: Vec<usize> = (0..points.len()).collect();
+            while !todo.is_empty() {
+                let k = todo[rng.random_range(0..todo.len())];
+                let (x, b) = &points[k];
+                let x = self.grid.cell(*x);
+                let mut alpha = self.backup(x, b, motion);
+                if self.dot_at(b, &alpha, x) > values[k] {
+                    // The backup is worse here than the last stage's best: keep that one
+                    // (an initial plan is in the set already).
+                    let (i, _) = self.argmin(b, x);
+                    alpha = self.alphas[i * self.len..(i + 1) * self.len].to_vec();
+                    if i >= self.initial {
+                        set.extend_from_slice(&alpha);
+                    }
+                } else {
+                    set.extend_from_slice(&alpha);
+                }
+                let by_alpha = self.values(points, &alpha);
+                for (v, a) in new_values.iter_mut().zip(by_alpha) {
+                    *v = v.min(a);
+                }
+                todo.retain(|&j| new_values[j] > values[j]);
+            }
+            for (v, i) in new_values.iter_mut().zip(&initial_values) {
+                *v = v.min(*i);
+            }
+            let fall = values
+                .iter()
+                .zip(&new_values)
+                .map(|(old, new)| old - new)
+                .fold(0.0, f64::max);
+            self.alphas = set;
+            values = new_values;
+            run += 1;
+            stage_values
+                .push(firsts.iter().map(|&i| values[i]).sum::<f64>() / firsts.len().max(1) as f64);
+            if fall <= CONVERGED {
+                calm += 1;
+                if calm == CALM_STAGES {
+                    break;
+                }
+            } else {
+                calm = 0;
+            }
+        }
+        run
+    }
+
+    /// For each `(robot, weights)` query, the index and value of the set's best alpha (the
+    /// lowest index among equals), the set split in chunks over threads and the chunks'
+    /// bests merged in chunk order.
+    fn argmins(&self, queries: &[(Cell, Vec<f64>)]) -> Vec<(usize, f64)> {
+        let count = self.alpha_count();
+        let threads = std::thread::available_parallelism().map_or(1, usize::from);
+        let chunk = count.div_ceil(threads).max(1);
+        let parts: Vec<Vec<(usize, f64)>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..count)
+                .step_by(chunk)
+                .map(|first| {
+                    scope.spawn(move || self.best_of(queries, first..(first + chunk).min(count)))
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("a Perseus worker panicked"))
+                .collect()
+        });
+        (0..queries.len())
+            .map(|q| {
+                parts
+                    .iter()
+                    .map(|p| p[q])
+                    .fold(
+                        (0, f64::INFINITY),
+                        |best, c| if c.1 < best.1 { c } else { best },
+                    )
+            })
+            .collect()
+    }
+
+    /// Every point's value under the best of the alphas `set` (concatenated), computed in
+    /// parallel chunks and gathered in point order.
+    fn values(&self, points: &[(usize, Vec<f64>)], set: &[f64]) -> Vec<f64> {
+        let threads = std::thread::available_parallelism().map_or(1, usize::from);
+        let chunk = points.len().div_ceil(threads).max(1);
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = points
+                .chunks(chunk)
+                .map(|part| {
+                    scope.spawn(move || {
+                        part.iter()
+                            .map(|(x, b)| {
+                                let x = self.grid.cell(*x);
+                                set.chunks_exact(self.len)
+                                    .map(|a| self.dot_at(b, a, x))
+                                    .fold(f64::INFINITY, f64::min)
+                            })
+                            .collect::<Vec<f64>>()
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .flat_map(|h| h.join().expect("a Perseus worker panicked"))
+                .collect()
+        })
+    }
+}
+
+/// The index in the offset grid of the offset of grid cell `(0, y)` from the robot `at`:
+/// row `y`'s offsets from `at` are the `W` entries from there.
+fn row_start(w: usize, h: usize, at: Cell, y: usize) -> usize {
+    (y + h - 1 - at.y) * (2 * w - 1) + (w - 1 - at.x)
+}
+
+/// `a . b` with four partial sums in a fixed order (the same on every machine).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut s = [0.0; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in ca.by_ref().zip(cb.by_ref()) {
+        for k in 0..4 {
+            s[k] += x[k] * y[k];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        tail += x * y;
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
+}
+
+/// The initial set (module docs): for every offset `c` of even coordinates, the plan that
+/// walks to `c` (along x, then along y) and spirals out from there, each offset valued at
+/// the step the plan first enters it; the robot's own offset, never entered again, and
+/// every continuation outside the range at the largest of those values, also returned.
+fn initial_set(w: usize, h: usize) -> (Vec<f64>, f64) {
+    let (ow, oh) = (2 * w - 1, 2 * h - 1);
+    let (wi, hi) = (w as isize - 1, h as isize - 1);
+    // The spiral over the offsets of any two offsets.
+    let (sw, sh) = (2 * ow - 1, 2 * oh - 1);
+    let spiral = spiral_alpha(ow, oh);
+    let spiral_at =
+        |dx: isize, dy: isize| spiral[((dy + 2 * hi) * sw as isize + dx + 2 * wi) as usize];
+    debug_assert_eq!(spiral.len(), sw * sh);
+    let mut set = Vec::new();
+    for cy in (-hi..=hi).filter(|c| c % 2 == 0) {
+        for cx in (-wi..=wi).filter(|c| c % 2 == 0) {
+            let walk = (cx.abs() + cy.abs()) as f64;
+            let mut alpha = vec![0.0; ow * oh];
+            for dy in -hi..=hi {
+                for dx in -wi..=wi {
+                    let on_x = dy == 0 && dx * cx >= 0 && dx.abs() <= cx.abs();
+                    let on_y = dx == cx && dy * cy >= 0 && dy.abs() <= cy.abs();
+                    alpha[((dy + hi) * ow as isize + dx + wi) as usize] = if on_x {
+                        dx.abs() as f64
+                    } else if on_y {
+                        (cx.abs() + dy.abs()) as f64
+                    } else {
+                        walk + spiral_at(dx - cx, dy - cy)
+                    };
+                }
+            }
+            set.push(alpha);
+        }
+    }
+    let outside = set.iter().flatten().copied().fold(0.0, f64::max);
+    let centre = (h - 1) * ow + (w - 1);
+    for alpha in &mut set {
+        alpha[centre] = outside;
+    }
+    (set.concat(), outside)
+}
+
+/// The square spiral's first-visit step of every offset (module docs).
+fn spiral_alpha(w: usize, h: usize) -> Vec<f64> {
+    let (ow, oh) = (2 * w as isize - 1, 2 * h as isize - 1);
+    let (cx, cy) = (w as isize - 1, h as isize - 1);
+    let unit = [(1, 0), (0, 1), (-1, 0), (0, -1)];
+    let mut alpha = vec![f64::NAN; (ow * oh) as usize];
+    let mut left = alpha.len();
+    let (mut x, mut y) = (0_isize, 0_isize);
+    let mut t = 0_usize;
+    let visit = |x: isize, y: isize, t: usize, alpha: &mut Vec<f64>, left: &mut usize| {
+        let (ix, iy) = (x + cx, y + cy);
+        if (0..ow).contains(&ix) && (0..oh).contains(&iy) {
+            let i = (iy * ow + ix) as usize;
+            if alpha[i].is_nan() {
+                alpha[i] = t as f64;
+                *left -= 1;
+            }
+        }
+    };
+    visit(x, y, t, &mut alpha, &mut left);
+    let mut run = 1;
+    let mut dir = 0;
+    while left > 0 {
+        for _ in 0..2 {
+            let (dx, dy) = unit[dir % 4];
+            for _ in 0..run {
+                x += dx;
+                y += dy;
+                t += 1;
+                visit(x, y, t, &mut alpha, &mut left);
+            }
+            dir += 1;
+        }
+        run += 1;
+    }
+    alpha
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `alpha` at offset `(dx, dy)` of a grid `w` wide and `h` high.
+    fn at(alpha: &[f64], w: usize, h: usize, dx: isize, dy: isize) -> f64 {
+        let ow = 2 * w as isize - 1;
+        alpha[((dy + h as isize - 1) * ow + dx + w as isize - 1) as usize]
+    }
+
+    #[test]
+    fn the_spiral_enters_the_offsets_in_its_order() {
+        // Walked by hand: +x 1, +y 1, -x 2, -y 2, +x 3, +y 3, -x 4, -y 4, +x 4 of 5.
+        let order = [
+            (0, 0),
+            (1, 0),
+            (1, 1),
+            (0, 1),
+            (-1, 1),
+            (-1, 0),
+            (-1, -1),
+            (0, -1),
+            (1, -1),
+            (2, -1),
+            (2, 0),
+            (2, 1),
+            (2, 2),
+            (1, 2),
+            (0, 2),
+            (-1, 2),
+            (-2, 2),
+            (-2, 1),
+            (-2, 0),
+            (-2, -1),
+            (-2, -2),
+            (-1, -2),
+            (0, -2),
+            (1, -2),
+            (2, -2),
+        ];
+        let spiral = spiral_alpha(3, 3);
+        assert_eq!(spiral.len(), 25);
+        for (t, (dx, dy)) in order.into_iter().enumerate() {
+            assert_eq!(at(&spiral, 3, 3, dx, dy), t as f64, "offset ({dx}, {dy})");
+        }
+    }
+
+    #[test]
+    fn the_initial_plans_walk_to_their_offset_then_spiral() {
+        let (set, outside) = initial_set(3, 3);
+        let len = 25;
+        // Offsets of even coordinates in [-2, 2]^2, y-major: (2, -2) is the third.
+        assert_eq!(set.len(), 9 * len);
+        let plan = &set[2 * len..3 * len];
+        // The walk: +x to (2, 0), then -y to (2, -2).
+        for ((dx, dy), t) in [((1, 0), 1.0), ((2, 0), 2.0), ((2, -1), 3.0), ((2, -2), 4.0)] {
+            assert_eq!(at(plan, 3, 3, dx, dy), t, "walk ({dx}, {dy})");
+        }
+        // Then the spiral from (2, -2): (1, -1) is its (-1, +1), entered at step 4;
+        // (1, -2) its (-1, 0), step 5; (0, -1) its (-2, +1), step 17.
+        assert_eq!(at(plan, 3, 3, 1, -1), 8.0);
+        assert_eq!(at(plan, 3, 3, 1, -2), 9.0);
+        assert_eq!(at(plan, 3, 3, 0, -1), 21.0);
+        // The start is never entered again.
+        assert_eq!(at(plan, 3, 3, 0, 0), outside);
+        assert_eq!(outside, set.iter().copied().fold(0.0, f64::max));
+        assert!(outside > 21.0);
+    }
+}
