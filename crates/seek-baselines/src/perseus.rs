@@ -58,13 +58,14 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use seek_bayes::{ObservationModel, Posterior};
-use seek_core::{Cell, Grid, Motion, ParamError, VisitCounts};
+use seek_bayes::ObservationModel;
+use seek_core::{Cell, Grid, Motion, ParamError};
 use seek_policy::{Plan, Policy, SearchState};
 
 use crate::SpaceAwareInfotaxis;
 use crate::choice::{DEFAULT_TIE_TOLERANCE, best_step, check_tie_tolerance};
 use crate::perseus_offset::OffsetSets;
+use crate::perseus_points::{Guide, collect_beliefs, normalised};
 
 /// The largest grid the solver takes (cells): the likelihood table of a 40 x 40 grid with
 /// four outcomes holds 10 million doubles, and every backup costs `cells` multiply-adds per
@@ -392,7 +393,11 @@ impl Solution {
     }
 
     /// The one-step decision on the sets at `state` (the policy's rule).
-    fn decide(&self, state: &SearchState<'_>, tie_tolerance: f64) -> seek_policy::Result<Plan> {
+    pub(crate) fn decide(
+        &self,
+        state: &SearchState<'_>,
+        tie_tolerance: f64,
+    ) -> seek_policy::Result<Plan> {
         let b = normalised(state.posterior);
         let grid = state.model.grid();
         let mut w = vec![0.0; grid.len()];
@@ -598,7 +603,7 @@ impl Solution {
 /// cores, each taking the next index not yet taken (the cells' costs differ widely: the
 /// start's holds a point of every simulated search); each result lands at its index, so
 /// the order of the work never shows.
-fn in_parallel<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+pub(crate) fn in_parallel<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let threads = std::thread::available_parallelism()
         .map_or(1, usize::from)
@@ -676,90 +681,6 @@ fn sweep_alpha(grid: Grid, motion: Motion, from: Cell) -> Result<Vec<f64>, Strin
         }
     }
     Ok(first)
-}
-
-/// The belief points of the simulated searches (module docs): `(robot cell index, belief)`,
-/// and the indices of each search's first point.
-fn collect_beliefs(
-    params: &PerseusParams,
-    state: &SearchState<'_>,
-    round: usize,
-    guide: &Guide<'_>,
-    points: &mut Vec<(usize, Vec<f64>)>,
-    firsts: &mut Vec<usize>,
-) -> seek_policy::Result<()> {
-    let model = state.model;
-    let grid = model.grid();
-    let start = state.robot;
-    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-    rng.set_stream(u64::MAX - round as u64);
-    let visits = VisitCounts::new(grid);
-    let prior = Posterior::uniform_except(grid, &[start])?;
-    for _ in 0..params.episodes {
-        let mut belief = prior.clone();
-        let predictive = belief.predictive(model, start)?;
-        let z0 = match params.first_measurement {
-            FirstMeasurement::Any => draw(&predictive, 0, &mut rng),
-            FirstMeasurement::Positive => draw(&predictive, 1, &mut rng),
-        };
-        belief.update(model, start, z0)?;
-        let mut at = start;
-        firsts.push(points.len());
-        for step in 0..params.max_steps {
-            points.push((grid.index(at), normalised(&belief)));
-            let here = SearchState::new(model, state.motion, &belief, at, &visits)?
-                .with_detection(state.detection);
-            let next = if rng.random::<f64>() < params.exploration {
-                let cells: Vec<Cell> = here.successors().collect();
-                cells[rng.random_range(0..cells.len())]
-            } else {
-                match guide {
-                    Guide::Infotaxis(policy) => policy.plan(&here, &mut rng)?.steps[0],
-                    Guide::Solution(solution, tie) => solution.decide(&here, *tie)?.steps[0],
-                }
-            };
-            let p_end = state.detection * belief.prob(next);
-            if rng.random::<f64>() < p_end || step + 1 == params.max_steps {
-                break;
-            }
-            belief.observe_absence(next, state.detection)?;
-            let predictive = belief.predictive(model, next)?;
-            let z = draw(&predictive, 0, &mut rng);
-            belief.update(model, next, z)?;
-            at = next;
-        }
-    }
-    Ok(())
-}
-
-/// What steps the simulated searches take (but for the exploration's draws).
-enum Guide<'a> {
-    /// The first round's: space-aware infotaxis.
-    Infotaxis(SpaceAwareInfotaxis),
-    /// Later rounds': the solution so far, with its tie tolerance.
-    Solution(&'a Solution, f64),
-}
-
-/// An outcome `>= from` drawn from `p` renormalised to those outcomes.
-fn draw(p: &[f64], from: usize, rng: &mut dyn Rng) -> u32 {
-    let total: f64 = p[from.min(p.len())..].iter().sum();
-    let mut u = rng.random::<f64>() * total;
-    for (z, &pz) in p.iter().enumerate().skip(from) {
-        if u < pz {
-            return z as u32;
-        }
-        u -= pz;
-    }
-    (p.len() - 1) as u32
-}
-
-fn normalised(belief: &Posterior) -> Vec<f64> {
-    let mut b = belief.to_vec();
-    let total: f64 = b.iter().sum();
-    for v in &mut b {
-        *v /= total;
-    }
-    b
 }
 
 impl Policy for Perseus {

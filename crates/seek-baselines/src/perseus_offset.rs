@@ -45,6 +45,7 @@ use seek_bayes::ObservationModel;
 use seek_core::{Cell, Grid, Motion};
 
 use crate::PerseusParams;
+use crate::perseus::in_parallel;
 
 /// Relative tolerance of the check that the field's likelihood depends on the offset only.
 const INVARIANCE_TOLERANCE: f64 = 1e-12;
@@ -389,23 +390,13 @@ impl OffsetSets {
     }
 
     /// For each `(robot, weights)` query, the index and value of the set's best alpha (the
-    /// lowest index among equals), the set split in chunks over threads and the chunks'
+    /// lowest index among equals), the set split in one chunk per core and the chunks'
     /// bests merged in chunk order.
     fn argmins(&self, queries: &[(Cell, Vec<f64>)]) -> Vec<(usize, f64)> {
         let count = self.alpha_count();
-        let threads = std::thread::available_parallelism().map_or(1, usize::from);
-        let chunk = count.div_ceil(threads).max(1);
-        let parts: Vec<Vec<(usize, f64)>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..count)
-                .step_by(chunk)
-                .map(|first| {
-                    scope.spawn(move || self.best_of(queries, first..(first + chunk).min(count)))
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| h.join().expect("a Perseus worker panicked"))
-                .collect()
+        let chunk = count.div_ceil(cores()).max(1);
+        let parts = in_parallel(count.div_ceil(chunk), |c| {
+            self.best_of(queries, c * chunk..((c + 1) * chunk).min(count))
         });
         (0..queries.len())
             .map(|q| {
@@ -420,33 +411,28 @@ impl OffsetSets {
             .collect()
     }
 
-    /// Every point's value under the best of the alphas `set` (concatenated), computed in
-    /// parallel chunks and gathered in point order.
+    /// Every point's value under the best of the alphas `set` (concatenated), the points
+    /// split in one chunk per core and gathered in point order.
     fn values(&self, points: &[(usize, Vec<f64>)], set: &[f64]) -> Vec<f64> {
-        let threads = std::thread::available_parallelism().map_or(1, usize::from);
-        let chunk = points.len().div_ceil(threads).max(1);
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = points
-                .chunks(chunk)
-                .map(|part| {
-                    scope.spawn(move || {
-                        part.iter()
-                            .map(|(x, b)| {
-                                let x = self.grid.cell(*x);
-                                set.chunks_exact(self.len)
-                                    .map(|a| self.dot_at(b, a, x))
-                                    .fold(f64::INFINITY, f64::min)
-                            })
-                            .collect::<Vec<f64>>()
-                    })
+        let chunk = points.len().div_ceil(cores()).max(1);
+        let parts = in_parallel(points.len().div_ceil(chunk), |c| {
+            points[c * chunk..((c + 1) * chunk).min(points.len())]
+                .iter()
+                .map(|(x, b)| {
+                    let x = self.grid.cell(*x);
+                    set.chunks_exact(self.len)
+                        .map(|a| self.dot_at(b, a, x))
+                        .fold(f64::INFINITY, f64::min)
                 })
-                .collect();
-            handles
-                .into_iter()
-                .flat_map(|h| h.join().expect("a Perseus worker panicked"))
-                .collect()
-        })
+                .collect::<Vec<f64>>()
+        });
+        parts.concat()
     }
+}
+
+/// The machine's cores.
+fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, usize::from)
 }
 
 /// The index in the offset grid of the offset of grid cell `(0, y)` from the robot `at`:

@@ -119,17 +119,27 @@ fn start(m: &ObservationModel, z0: u32) -> (Posterior, Cell) {
     (pi, at)
 }
 
-#[test]
-fn the_value_of_the_start_is_the_brute_force_optimum_on_a_small_grid() {
+/// On the 3 x 2 search with two hit categories, after the first measurement `z0`: the
+/// value of the start solved with `params`, and the brute-force optimum.
+fn solved_and_optimal(params: &PerseusParams, z0: u32) -> (f64, f64) {
     let m = model(3, 2, 2);
     let visits = VisitCounts::new(m.grid());
-    let policy = params(400).validate().unwrap();
+    let (pi, at) = start(&m, z0);
+    let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
+    let value = params
+        .clone()
+        .validate()
+        .unwrap()
+        .solution(&state)
+        .unwrap()
+        .value(&state);
+    (value, optimum(&m, &pi, at, 9))
+}
+
+#[test]
+fn the_value_of_the_start_is_the_brute_force_optimum_on_a_small_grid() {
     for z0 in 0..2 {
-        let (pi, at) = start(&m, z0);
-        let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
-        let solution = policy.solution(&state).unwrap();
-        let exact = optimum(&m, &pi, at, 9);
-        let value = solution.value(&state);
+        let (value, exact) = solved_and_optimal(&params(400), z0);
         assert!(
             exact.is_finite() && exact > 1.0,
             "z0 = {z0}: optimum {exact}"
@@ -151,18 +161,11 @@ fn the_value_of_the_start_is_the_brute_force_optimum_on_a_small_grid() {
 fn too_few_belief_points_leave_the_value_above_the_optimum() {
     // The companion: one simulated search cannot show the solver the beliefs the optimal
     // plan reaches, and the value stays above the optimum.
-    let m = model(3, 2, 2);
-    let visits = VisitCounts::new(m.grid());
-    let policy = PerseusParams {
+    let one_search = PerseusParams {
         exploration: 0.0,
         ..params(1)
-    }
-    .validate()
-    .unwrap();
-    let (pi, at) = start(&m, 1);
-    let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
-    let value = policy.solution(&state).unwrap().value(&state);
-    let exact = optimum(&m, &pi, at, 9);
+    };
+    let (value, exact) = solved_and_optimal(&one_search, 1);
     assert!(value > exact + 1e-3, "{value} vs the optimum {exact}");
 }
 
@@ -269,31 +272,19 @@ fn the_offset_frame_reaches_the_brute_force_optimum_on_a_small_grid() {
     // The shared set values plans as if the grid had no walls, which on 3 x 2 no plan
     // gains from (a step off the grid finds nothing and sees less): with the points of 400
     // searches its value of the start is the bounded search's optimum.
-    let m = model(3, 2, 2);
-    let visits = VisitCounts::new(m.grid());
-    let policy = offset(400).validate().unwrap();
     for z0 in 0..2 {
-        let (pi, at) = start(&m, z0);
-        let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
-        let solution = policy.solution(&state).unwrap();
-        let exact = optimum(&m, &pi, at, 9);
-        let value = solution.value(&state);
+        let (value, exact) = solved_and_optimal(&offset(400), z0);
         assert!(
             (value - exact).abs() <= 1e-9,
             "z0 = {z0}: {value} against the optimum {exact}"
         );
     }
     // The companion: one search's points leave it above.
-    let policy = PerseusParams {
+    let one_search = PerseusParams {
         exploration: 0.0,
         ..offset(1)
-    }
-    .validate()
-    .unwrap();
-    let (pi, at) = start(&m, 1);
-    let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
-    let value = policy.solution(&state).unwrap().value(&state);
-    let exact = optimum(&m, &pi, at, 9);
+    };
+    let (value, exact) = solved_and_optimal(&one_search, 1);
     assert!(value > exact + 1e-3, "{value} vs the optimum {exact}");
 }
 
