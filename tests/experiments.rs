@@ -234,6 +234,11 @@ fn every_policy_kind_runs_and_names_its_bad_parameters() {
             "policies.p.team_max_horizon = 0",
         ),
         (
+            "blmpc",
+            "team_information = -3.0",
+            "policies.p.team_information = -3.0",
+        ),
+        (
             "expected-rate",
             "tie_tolerance = 1.0",
             "policies.p.tie_tolerance = 1.0",

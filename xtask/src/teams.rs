@@ -123,7 +123,9 @@ pub(crate) fn teams(ws: &Workspace, quick: bool, fresh: bool) -> Result<Vec<Outp
          `max_time` 20,000 s), every robot starting at Table I's start cell; {n} episodes per \
          row, seed 2021. `shared`: one belief, every robot's measurement fused, the policy \
          planning for the team (BLMPC: the joint problem (11) by iterated best response, its \
-         window eq. (10) with the round's N measurements as its cost, at most 10 steps; \
+         window eq. (10) with the round's N measurements as its cost, at most 15 steps, \
+         each robot's terminal reward with 3 times the information its closing measurement \
+         adds to its teammates'; \
          expected rate: robot by robot, the cells the robots before it will search spent); \
          `independent`: each robot its own belief, the first to find the source ends the \
          search. Time: the team's clock (rounds in parallel), mean over every episode ± the \

@@ -159,24 +159,33 @@ fn team_decision(c: &mut Criterion) {
         Cell::new(world.robot.x, world.robot.y + 3),
         Cell::new(world.robot.x + 2, world.robot.y - 2),
     ];
+    // The same with the end-cell information (`team_information`, docs/teams.md).
+    let informed = BlmpcParams {
+        team_information: 3.0,
+        ..policy.params().clone()
+    }
+    .validate()
+    .unwrap();
     let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
     let mut group = c.benchmark_group("team-decision");
-    group.bench_function(BenchmarkId::new("robots-4", 20), |b| {
-        b.iter(|| {
-            let mut posterior = world.posterior.clone();
-            for &r in &robots {
-                posterior.update(&world.model, r, 1).unwrap();
-            }
-            let lead = world.state(&posterior);
-            let states: Vec<SearchState<'_>> = robots
-                .iter()
-                .map(|&robot| SearchState { robot, ..lead })
-                .collect();
-            let plans = policy.plan_team(&states, &mut rng).unwrap();
-            assert!(plans.iter().all(|p| p.steps.len() == 20));
-            black_box(plans)
+    for (name, policy) in [("robots-4", &policy), ("robots-4-information", &informed)] {
+        group.bench_function(BenchmarkId::new(name, 20), |b| {
+            b.iter(|| {
+                let mut posterior = world.posterior.clone();
+                for &r in &robots {
+                    posterior.update(&world.model, r, 1).unwrap();
+                }
+                let lead = world.state(&posterior);
+                let states: Vec<SearchState<'_>> = robots
+                    .iter()
+                    .map(|&robot| SearchState { robot, ..lead })
+                    .collect();
+                let plans = policy.plan_team(&states, &mut rng).unwrap();
+                assert!(plans.iter().all(|p| p.steps.len() == 20));
+                black_box(plans)
+            });
         });
-    });
+    }
     group.finish();
 }
 

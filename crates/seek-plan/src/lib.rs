@@ -91,6 +91,7 @@ mod problem;
 mod reward;
 pub mod solver;
 pub mod team;
+mod team_information;
 mod terms;
 
 pub use detection::{DetectionFunction, Geometric};

@@ -111,6 +111,17 @@ pub struct BlmpcParams {
     /// `[1, 200]`. Default: `max_horizon`. One robot is not affected.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub team_max_horizon: Option<usize>,
+    /// Weight of a team's end-cell information (bits; `docs/teams.md`): each robot's
+    /// terminal reward gains this times the information its window's closing measurement
+    /// adds to its teammates' (hit or no hit). Finite and `>= 0`; default 0. One robot is not
+    /// affected.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub team_information: f64,
+}
+
+/// Whether a weight is at its default, 0 (not serialised then).
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl Default for BlmpcParams {
@@ -127,6 +138,7 @@ impl Default for BlmpcParams {
             safety_node_limit: DEFAULT_SAFETY_NODE_LIMIT,
             team_horizon: TeamHorizon::Robot,
             team_max_horizon: None,
+            team_information: 0.0,
         }
     }
 }
@@ -175,6 +187,13 @@ impl BlmpcParams {
                 "team_max_horizon",
                 team_max,
                 "must be in [1, 200]",
+            ));
+        }
+        if !(self.team_information.is_finite() && self.team_information >= 0.0) {
+            return Err(ParamError::new(
+                "team_information",
+                self.team_information,
+                "must be finite and >= 0",
             ));
         }
         if self.node_limit == 0 {
@@ -291,6 +310,20 @@ mod tests {
             }),
             "team_max_horizon must be in [1, 200], got 201"
         );
+        assert_eq!(
+            message(BlmpcParams {
+                team_information: -0.5,
+                ..d()
+            }),
+            "team_information must be finite and >= 0, got -0.5"
+        );
+        assert_eq!(
+            message(BlmpcParams {
+                team_information: f64::NAN,
+                ..d()
+            }),
+            "team_information must be finite and >= 0, got NaN"
+        );
         // Boundaries that are allowed.
         assert!(
             BlmpcParams {
@@ -311,7 +344,8 @@ mod tests {
         let p: BlmpcParams = toml::from_str(
             "alpha = 0.25\nlambda = 1.5\nkappa = 8.0\nmeasurement_cost = 4.0\nmax_horizon = 12\n\
              horizon_entropy = \"nats\"\nsolver = \"exhaustive\"\nnode_limit = 5\n\
-             safety_node_limit = 7\nteam_horizon = \"round\"\nteam_max_horizon = 9\n",
+             safety_node_limit = 7\nteam_horizon = \"round\"\nteam_max_horizon = 9\n\
+             team_information = 0.25\n",
         )
         .unwrap();
         assert_eq!(
@@ -328,6 +362,7 @@ mod tests {
                 safety_node_limit: 7,
                 team_horizon: TeamHorizon::Round,
                 team_max_horizon: Some(9),
+                team_information: 0.25,
             }
         );
         let empty: BlmpcParams = toml::from_str("").unwrap();

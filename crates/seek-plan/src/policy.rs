@@ -5,7 +5,7 @@ use std::sync::Arc;
 use rand::Rng;
 
 use seek_bayes::GridMap;
-use seek_core::ParamError;
+use seek_core::{Cell, ParamError};
 use seek_policy::{Plan, PlanInfo, Policy, Result, SearchState};
 
 use crate::horizon::{planning_horizon, steps_within_budget};
@@ -152,6 +152,19 @@ impl BlmpcPolicy {
         entropy: f64,
         expected_rate: Option<&GridMap>,
     ) -> Result<Problem> {
+        self.problem_with_terminal(state, horizon, entropy, expected_rate, None)
+    }
+
+    /// [`BlmpcPolicy::problem_with_entropy`] with `extra(x)` added to every end cell's
+    /// terminal reward after the terms' (a team's end-cell information, `team.rs`).
+    pub(crate) fn problem_with_terminal(
+        &self,
+        state: &SearchState<'_>,
+        horizon: usize,
+        entropy: f64,
+        expected_rate: Option<&GridMap>,
+        extra: Option<&dyn Fn(Cell) -> f64>,
+    ) -> Result<Problem> {
         // The fields of a state are public, so it may not have come through
         // `SearchState::new`: the same check, once per decision.
         state.check()?;
@@ -166,6 +179,9 @@ impl BlmpcPolicy {
         };
         for term in &self.terms {
             term.accumulate(&decision, &mut tables)?;
+        }
+        if let Some(extra) = extra {
+            tables.add_terminal(extra);
         }
         Problem::new(state.motion, tables)
     }

@@ -33,6 +33,7 @@ use crate::params::TeamHorizon;
 use crate::policy::BlmpcPolicy;
 use crate::problem::Problem;
 use crate::solver::Solution;
+use crate::team_information::EndInformation;
 
 /// The most rounds of best responses after the sequential plan. Each round re-solves every
 /// robot's problem once; on the Table I scenarios the responses settle within two.
@@ -92,29 +93,39 @@ impl BlmpcPolicy {
 
     /// What every robot's problem of one team decision shares: the window, the belief's
     /// entropy and its expected-rate map (computed once, not once per robot and response).
-    fn shared(&self, lead: &SearchState<'_>, horizon: usize) -> Shared {
+    fn shared<'a>(&self, lead: &SearchState<'a>, horizon: usize) -> Shared<'a> {
+        let weight = self.params().team_information;
         Shared {
             horizon,
             entropy: self.entropy(lead),
             // A map that cannot be computed is left to the terms, which report why.
             expected_rate: lead.expected_rate_map().ok(),
+            information: (weight > 0.0).then(|| EndInformation::new(lead, weight)),
         }
     }
 
     /// The problem (11) of a robot when the visits `visits` (the trajectory and the other
-    /// robots' plans) are counted.
+    /// robots' plans) are counted, and the other robots' plans end at `ends` (for the
+    /// end-cell information, when `team_information` is on).
     fn robot_problem(
         &self,
         state: &SearchState<'_>,
         visits: &VisitCounts,
-        shared: &Shared,
+        ends: &[Cell],
+        shared: &Shared<'_>,
     ) -> Result<Problem> {
         let own = SearchState { visits, ..*state };
-        self.problem_with_entropy(
+        let given = shared
+            .information
+            .as_ref()
+            .map(|i| i.given(state.robot, ends));
+        let gain = given.as_ref().map(|g| move |x: Cell| g.gain(x));
+        self.problem_with_terminal(
             &own,
             shared.horizon,
             shared.entropy,
             shared.expected_rate.as_ref(),
+            gain.as_ref().map(|g| g as &dyn Fn(Cell) -> f64),
         )
     }
 
@@ -123,9 +134,10 @@ impl BlmpcPolicy {
         &self,
         state: &SearchState<'_>,
         visits: &VisitCounts,
-        shared: &Shared,
+        ends: &[Cell],
+        shared: &Shared<'_>,
     ) -> Result<Solution> {
-        let problem = self.robot_problem(state, visits, shared)?;
+        let problem = self.robot_problem(state, visits, ends, shared)?;
         Ok(self.team_solver().solve(&problem))
     }
 
@@ -134,10 +146,11 @@ impl BlmpcPolicy {
         &self,
         state: &SearchState<'_>,
         visits: &VisitCounts,
-        shared: &Shared,
+        ends: &[Cell],
+        shared: &Shared<'_>,
         steps: &[Cell],
     ) -> Result<f64> {
-        self.robot_problem(state, visits, shared)?
+        self.robot_problem(state, visits, ends, shared)?
             .objective(steps)
             .ok_or_else(|| Error::InvalidPlan("a team plan left the motion model".into()))
     }
@@ -162,12 +175,12 @@ impl BlmpcPolicy {
         &self,
         states: &[SearchState<'_>],
         plans: &[Vec<Cell>],
-        shared: &Shared,
+        shared: &Shared<'_>,
     ) -> Result<f64> {
         let mut visits = states[0].visits.clone();
         let mut total = 0.0;
-        for (state, plan) in states.iter().zip(plans) {
-            total += self.value_of(state, &visits, shared, plan)?;
+        for (r, (state, plan)) in states.iter().zip(plans).enumerate() {
+            total += self.value_of(state, &visits, &ends_of(&plans[..r]), shared, plan)?;
             for &c in plan {
                 visits.visit(c);
             }
@@ -204,7 +217,7 @@ impl BlmpcPolicy {
         let mut plans = Vec::with_capacity(states.len());
         let mut values = Vec::with_capacity(states.len());
         for state in states {
-            let s = self.respond(state, &visits, &shared)?;
+            let s = self.respond(state, &visits, &ends_of(&plans), &shared)?;
             proven &= s.proven_optimal;
             nodes += s.nodes;
             for &c in &s.steps {
@@ -222,8 +235,15 @@ impl BlmpcPolicy {
                     for &c in &plans[r] {
                         visits.unvisit(c);
                     }
-                    let current = self.value_of(&states[r], &visits, &shared, &plans[r])?;
-                    let s = self.respond(&states[r], &visits, &shared)?;
+                    let others: Vec<Cell> = plans
+                        .iter()
+                        .enumerate()
+                        .filter(|&(q, _)| q != r)
+                        .filter_map(|(_, p)| p.last().copied())
+                        .collect();
+                    let current =
+                        self.value_of(&states[r], &visits, &others, &shared, &plans[r])?;
+                    let s = self.respond(&states[r], &visits, &others, &shared)?;
                     proven &= s.proven_optimal;
                     nodes += s.nodes;
                     // A relative margin, so rounding never makes two equal plans trade
@@ -305,8 +325,9 @@ impl BlmpcPolicy {
     ) -> Result<()> {
         let r = plans.len();
         let state = &search.states[r];
+        let ends = ends_of(plans);
         if r + 1 == search.states.len() {
-            let s = self.respond(state, visits, search.shared)?;
+            let s = self.respond(state, visits, &ends, search.shared)?;
             *search.nodes += s.nodes;
             if value + s.value > search.best.0 {
                 let mut all = plans.clone();
@@ -315,7 +336,7 @@ impl BlmpcPolicy {
             }
             return Ok(());
         }
-        let problem = self.robot_problem(state, visits, search.shared)?;
+        let problem = self.robot_problem(state, visits, &ends, search.shared)?;
         for steps in every_plan(
             problem.motion(),
             problem.grid(),
@@ -341,16 +362,23 @@ impl BlmpcPolicy {
 }
 
 /// What every robot's problem of one team decision shares.
-struct Shared {
+struct Shared<'a> {
     horizon: usize,
     entropy: f64,
     expected_rate: Option<GridMap>,
+    /// The end-cell information, when `team_information` is on.
+    information: Option<EndInformation<'a>>,
+}
+
+/// The last cell of each plan (a robot's end cell; none for an empty plan).
+fn ends_of(plans: &[Vec<Cell>]) -> Vec<Cell> {
+    plans.iter().filter_map(|p| p.last().copied()).collect()
 }
 
 /// The state of [`BlmpcPolicy::solve_team_exact`]'s recursion.
 struct Enumeration<'s, 'a> {
     states: &'s [SearchState<'a>],
-    shared: &'s Shared,
+    shared: &'s Shared<'a>,
     best: &'s mut (f64, Vec<Vec<Cell>>),
     nodes: &'s mut u64,
 }
