@@ -17,6 +17,12 @@
 //! counted, which the single-robot solver solves exactly; each response that improves it
 //! raises `J` (a potential game), so iterating the responses ends.
 //!
+//! With `team_information = w` each robot's terminal table also takes `w G(x_I | E)`, the
+//! bits its closing measurement adds to those at the other robots' ends `E`
+//! (`team_information.rs`, `docs/teams.md`): `J` gains `w` times the information of the
+//! round's joint measurement, the same in every order by the chain rule, and the responses
+//! stay exact and a potential game.
+//!
 //! `BlmpcPolicy::plan_team` ([`seek_policy::Policy::plan_team`]) starts from the sequential plan (robot 1 alone, robot 2 given
 //! robot 1, ...) and then lets each robot in turn respond to all the others, at most
 //! [`TEAM_PASSES`] rounds, keeping a response only when it is strictly better. The result is
