@@ -183,9 +183,15 @@ impl OffsetSets {
 
     /// The index and value of the set's best alpha for the weights `w` at robot `x`.
     fn argmin(&self, w: &[f64], x: Cell) -> (usize, f64) {
-        let mut best = (0, f64::INFINITY);
-        for (i, a) in self.alphas.chunks_exact(self.len).enumerate() {
-            let v = self.dot_at(w, a, x);
+        self.best_in(w, x, 0..self.alpha_count())
+    }
+
+    /// The index and value of the best alpha of the set's `range` for the weights `w` at
+    /// robot `x` (the lowest index among equals).
+    fn best_in(&self, w: &[f64], x: Cell, range: std::ops::Range<usize>) -> (usize, f64) {
+        let mut best = (range.start, f64::INFINITY);
+        for i in range {
+            let v = self.dot_at(w, &self.alphas[i * self.len..(i + 1) * self.len], x);
             if v < best.1 {
                 best = (i, v);
             }
@@ -196,19 +202,6 @@ impl OffsetSets {
     /// `V(x, b)`.
     pub(crate) fn value_at(&self, x: Cell, b: &[f64]) -> f64 {
         self.argmin(b, x).1
-    }
-
-    /// `Q(x')`: one step to `next`, then the best plan for each outcome, at the belief `b`;
-    /// `chosen` is handed the best alpha's index for each outcome in turn.
-    fn step(&self, next: Cell, b: &[f64], mut chosen: impl FnMut(usize)) -> f64 {
-        let mut queries = Vec::with_capacity(self.outcomes);
-        self.push_weights(next, b, &mut queries);
-        let mut q = 1.0;
-        for (i, v) in self.best_of(&queries, 0..self.alpha_count()) {
-            q += v;
-            chosen(i);
-        }
-        q
     }
 
     /// For each outcome `z` in turn, the weights `b(s) m(s - next) L(z | s - next)` of the
@@ -244,22 +237,19 @@ impl OffsetSets {
     ) -> Vec<(usize, f64)> {
         queries
             .iter()
-            .map(|(x, w)| {
-                let mut best = (range.start, f64::INFINITY);
-                for i in range.clone() {
-                    let v = self.dot_at(w, &self.alphas[i * self.len..(i + 1) * self.len], *x);
-                    if v < best.1 {
-                        best = (i, v);
-                    }
-                }
-                best
-            })
+            .map(|(x, w)| self.best_in(w, *x, range.clone()))
             .collect()
     }
 
-    /// `Q(x')` of [`OffsetSets::step`] without the plan.
+    /// `Q(x')`: one step to `next`, then the best plan for each outcome, at the belief `b`.
     pub(crate) fn step_value(&self, next: Cell, b: &[f64]) -> f64 {
-        self.step(next, b, |_| {})
+        let mut queries = Vec::with_capacity(self.outcomes);
+        self.push_weights(next, b, &mut queries);
+        let mut q = 1.0;
+        for (_, v) in self.best_of(&queries, 0..self.alpha_count()) {
+            q += v;
+        }
+        q
     }
 
     /// The alpha of the best legal step from `x` at `b` and the best next plan for each

@@ -169,8 +169,12 @@ fn too_few_belief_points_leave_the_value_above_the_optimum() {
     assert!(value > exact + 1e-3, "{value} vs the optimum {exact}");
 }
 
-#[test]
-fn the_solution_and_the_decisions_are_the_same_in_every_solve() {
+/// A solve's plan, value of the start, set size and stage values.
+type Solved = (Vec<Cell>, f64, usize, Vec<f64>);
+
+/// The solve of `params` on a 5 x 5 search after a first hit, checked to be the same when
+/// solved again on another thread.
+fn solved_twice_alike(params: &PerseusParams) -> Solved {
     let m = model(5, 5, 3);
     let visits = VisitCounts::new(m.grid());
     let at = m.grid().center();
@@ -178,7 +182,7 @@ fn the_solution_and_the_decisions_are_the_same_in_every_solve() {
     pi.update(&m, at, 1).unwrap();
     let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
     let solve = || {
-        let policy = params(50).validate().unwrap();
+        let policy = params.clone().validate().unwrap();
         let plan = policy
             .plan(&state, &mut Pcg64Mcg::seed_from_u64(1))
             .unwrap();
@@ -193,16 +197,19 @@ fn the_solution_and_the_decisions_are_the_same_in_every_solve() {
     let first = solve();
     let again = std::thread::scope(|s| s.spawn(solve).join().unwrap());
     assert_eq!(first, again);
+    first
+}
 
+#[test]
+fn the_solution_and_the_decisions_are_the_same_in_every_solve() {
+    solved_twice_alike(&params(50));
     // Within a round the values at the belief points only fall from stage to stage (a new
     // round adds points, whose values start where the sets put them).
     let one_round = PerseusParams {
         rounds: 1,
         ..params(50)
-    }
-    .validate()
-    .unwrap();
-    let values = one_round.solution(&state).unwrap().stage_values.clone();
+    };
+    let values = solved_twice_alike(&one_round).3;
     assert!(values.len() > 2, "{values:?}");
     assert!(values.windows(2).all(|w| w[1] <= w[0]), "{values:?}");
 }
@@ -290,45 +297,21 @@ fn the_offset_frame_reaches_the_brute_force_optimum_on_a_small_grid() {
 
 #[test]
 fn the_offset_frame_is_the_same_in_every_solve_and_only_falls() {
-    let m = model(5, 5, 3);
-    let visits = VisitCounts::new(m.grid());
-    let at = m.grid().center();
-    let mut pi = Posterior::uniform_except(m.grid(), &[at]).unwrap();
-    pi.update(&m, at, 1).unwrap();
-    let state = SearchState::new(&m, MOTION, &pi, at, &visits).unwrap();
     let one_round = PerseusParams {
         rounds: 1,
         stages: 20,
         ..offset(50)
     };
-    let solve = || {
-        let policy = one_round.clone().validate().unwrap();
-        let plan = policy
-            .plan(&state, &mut Pcg64Mcg::seed_from_u64(1))
-            .unwrap();
-        let s = policy.solution(&state).unwrap();
-        (
-            plan.steps,
-            s.value(&state),
-            s.alpha_count(),
-            s.stage_values.clone(),
-        )
-    };
-    let first = solve();
-    let again = std::thread::scope(|s| s.spawn(solve).join().unwrap());
-    assert_eq!(first, again);
-    let values = &first.3;
+    let values = solved_twice_alike(&one_round).3;
     assert!(values.len() > 2, "{values:?}");
     assert!(values.windows(2).all(|w| w[1] <= w[0]), "{values:?}");
     // A different seed draws other points and other stages: the equality above is not
     // one of a solve that ignores its draws.
     let other = PerseusParams {
         seed: 1,
-        ..one_round.clone()
-    }
-    .validate()
-    .unwrap();
-    assert_ne!(other.solution(&state).unwrap().stage_values, first.3);
+        ..one_round
+    };
+    assert_ne!(solved_twice_alike(&other).3, values);
 }
 
 /// A field whose rate grows with the robot's column: not a function of the offset.
