@@ -3,7 +3,7 @@
 
 mod common;
 
-use rand::{Rng, RngExt, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
 use seek_bayes::Posterior;
@@ -11,7 +11,7 @@ use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
 use seek_plan::{BlmpcParams, BlmpcPolicy, SolverKind, TEAM_PASSES};
 use seek_policy::{Policy, SearchState};
 
-use common::{World, model};
+use common::{World, every_plan, model, random_plan, states};
 
 const ALPHA: f64 = 0.5;
 const LAMBDA: f64 = 0.8;
@@ -43,16 +43,6 @@ fn instance(seed: u64, robots: usize) -> (World, Vec<Cell>) {
     (world, cells)
 }
 
-fn states<'a>(world: &'a World, cells: &[Cell]) -> Vec<SearchState<'a>> {
-    cells
-        .iter()
-        .map(|&c| SearchState {
-            robot: c,
-            ..world.state(None)
-        })
-        .collect()
-}
-
 fn policy(solver: SolverKind) -> BlmpcPolicy {
     BlmpcParams {
         alpha: ALPHA,
@@ -79,41 +69,6 @@ fn team_objective_by_hand(world: &World, plans: &[Vec<Cell>]) -> f64 {
         value += LAMBDA * t.get(*plan.last().unwrap());
     }
     value
-}
-
-fn random_plan(world: &World, from: Cell, horizon: usize, rng: &mut impl Rng) -> Vec<Cell> {
-    let grid = world.model.grid();
-    let mut at = from;
-    (0..horizon)
-        .map(|_| {
-            let next: Vec<Cell> = world.motion.successors(grid, at).map(|(_, c)| c).collect();
-            at = next[rng.random_range(0..next.len())];
-            at
-        })
-        .collect()
-}
-
-fn every_plan(world: &World, from: Cell, horizon: usize) -> Vec<Vec<Cell>> {
-    let grid = world.model.grid();
-    let mut plans = vec![Vec::new()];
-    for _ in 0..horizon {
-        plans = plans
-            .into_iter()
-            .flat_map(|p: Vec<Cell>| {
-                let at = *p.last().unwrap_or(&from);
-                world
-                    .motion
-                    .successors(grid, at)
-                    .map(move |(_, c)| {
-                        let mut q = p.clone();
-                        q.push(c);
-                        q
-                    })
-                    .collect::<Vec<_>>()
-            })
-            .collect();
-    }
-    plans
 }
 
 fn close(a: f64, b: f64) -> bool {

@@ -5,7 +5,7 @@
 
 mod common;
 
-use rand::{Rng, RngExt, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
 use seek_bayes::Posterior;
@@ -13,7 +13,7 @@ use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts, math};
 use seek_plan::{BlmpcParams, BlmpcPolicy, SolverKind, TEAM_PASSES};
 use seek_policy::SearchState;
 
-use common::{World, model};
+use common::{World, every_plan, model, random_plan, states};
 
 /// The belief's mass the term leaves out (its least probable cells).
 const MASS_CUT: f64 = 1e-3;
@@ -40,16 +40,6 @@ fn instance(seed: u64, robots: usize) -> (World, Vec<Cell>) {
         robot: cells[0],
     };
     (world, cells)
-}
-
-fn states<'a>(world: &'a World, cells: &[Cell]) -> Vec<SearchState<'a>> {
-    cells
-        .iter()
-        .map(|&c| SearchState {
-            robot: c,
-            ..world.state(None)
-        })
-        .collect()
 }
 
 fn policy(solver: SolverKind, information: f64) -> BlmpcPolicy {
@@ -119,18 +109,6 @@ fn information_by_hand(world: &World, ends: &[Cell]) -> f64 {
         })
         .sum();
     joint - noise
-}
-
-fn random_plan(world: &World, from: Cell, horizon: usize, rng: &mut impl Rng) -> Vec<Cell> {
-    let grid = world.model.grid();
-    let mut at = from;
-    (0..horizon)
-        .map(|_| {
-            let next: Vec<Cell> = world.motion.successors(grid, at).map(|(_, c)| c).collect();
-            at = next[rng.random_range(0..next.len())];
-            at
-        })
-        .collect()
 }
 
 fn ends(plans: &[Vec<Cell>]) -> Vec<Cell> {
@@ -222,7 +200,7 @@ fn informed_best_responses_end_where_no_robot_can_improve_alone() {
         };
         let current = value(&team.plans);
         for r in 0..2 {
-            for alt in common_plans(&world, cells[r], horizon) {
+            for alt in every_plan(&world, cells[r], horizon) {
                 let mut plans = team.plans.clone();
                 plans[r] = alt;
                 let v = value(&plans);
@@ -236,28 +214,4 @@ fn informed_best_responses_end_where_no_robot_can_improve_alone() {
     assert!(converged >= 15, "only {converged} of 20 converged");
     // The term changes what the team plans (else the check above is the paper's again).
     assert!(moved >= 5, "only {moved} of 20 plans changed by the term");
-}
-
-/// Every plan of `horizon` steps from `from`.
-fn common_plans(world: &World, from: Cell, horizon: usize) -> Vec<Vec<Cell>> {
-    let grid = world.model.grid();
-    let mut plans = vec![Vec::new()];
-    for _ in 0..horizon {
-        plans = plans
-            .into_iter()
-            .flat_map(|p: Vec<Cell>| {
-                let at = *p.last().unwrap_or(&from);
-                world
-                    .motion
-                    .successors(grid, at)
-                    .map(move |(_, c)| {
-                        let mut q = p.clone();
-                        q.push(c);
-                        q
-                    })
-                    .collect::<Vec<_>>()
-            })
-            .collect();
-    }
-    plans
 }

@@ -5,6 +5,7 @@
 use std::sync::Arc;
 
 use proptest::test_runner::{Config, RngSeed};
+use rand::{Rng, RngExt};
 use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Grid, Motion, VisitCounts};
 use seek_field::{ExponentialParams, Field, PlumeParams, PoissonSensor};
@@ -77,4 +78,52 @@ impl World {
         }
         value + lambda * t.get(*steps.last().unwrap())
     }
+}
+
+/// One state per robot cell `cells` on `world`'s belief.
+pub fn states<'a>(world: &'a World, cells: &[Cell]) -> Vec<SearchState<'a>> {
+    cells
+        .iter()
+        .map(|&c| SearchState {
+            robot: c,
+            ..world.state(None)
+        })
+        .collect()
+}
+
+/// A random plan of `horizon` steps from `from`.
+pub fn random_plan(world: &World, from: Cell, horizon: usize, rng: &mut impl Rng) -> Vec<Cell> {
+    let grid = world.model.grid();
+    let mut at = from;
+    (0..horizon)
+        .map(|_| {
+            let next: Vec<Cell> = world.motion.successors(grid, at).map(|(_, c)| c).collect();
+            at = next[rng.random_range(0..next.len())];
+            at
+        })
+        .collect()
+}
+
+/// Every plan of `horizon` steps from `from`, in the order of the motion's moves.
+pub fn every_plan(world: &World, from: Cell, horizon: usize) -> Vec<Vec<Cell>> {
+    let grid = world.model.grid();
+    let mut plans = vec![Vec::new()];
+    for _ in 0..horizon {
+        plans = plans
+            .into_iter()
+            .flat_map(|p: Vec<Cell>| {
+                let at = *p.last().unwrap_or(&from);
+                world
+                    .motion
+                    .successors(grid, at)
+                    .map(move |(_, c)| {
+                        let mut q = p.clone();
+                        q.push(c);
+                        q
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+    }
+    plans
 }
