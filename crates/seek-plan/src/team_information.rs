@@ -18,9 +18,10 @@
 //! so a term `w G(x_I | the other robots' ends)` in each robot's terminal reward adds
 //! `w I(E)` to the team's objective whatever the robots' order, and a robot's best response
 //! to its teammates is still its own problem (11) with a terminal table of its own: the
-//! objective stays a potential of the best responses (`team.rs`). Two robots that end in one
-//! cell, or where the belief says the same of both, gain the second nothing; the expected
-//! rate of the paper's terminal reward pays both alike.
+//! objective stays a potential of the best responses (`team.rs`). A second robot that ends in a
+//! teammate's cell gains less than the first (its measurement asks the same question again,
+//! only its noise is new; tested against the definition); the expected rate of the paper's
+//! terminal reward pays both alike.
 
 use std::cell::RefCell;
 use std::collections::HashMap;
