@@ -239,6 +239,11 @@ fn every_policy_kind_runs_and_names_its_bad_parameters() {
             "policies.p.team_information = -3.0",
         ),
         (
+            "blmpc",
+            "team_min_horizon = 50",
+            "policies.p.team_min_horizon = 50",
+        ),
+        (
             "expected-rate",
             "tie_tolerance = 1.0",
             "policies.p.tie_tolerance = 1.0",

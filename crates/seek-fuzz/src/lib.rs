@@ -284,7 +284,7 @@ const KINDS: [&str; 8] = [
     "random-walk",
     "walk",
 ];
-const POLICY: [&str; 13] = [
+const POLICY: [&str; 14] = [
     "alpha",
     "lambda",
     "kappa",
@@ -293,6 +293,7 @@ const POLICY: [&str; 13] = [
     "horizon_entropy",
     "team_horizon",
     "team_max_horizon",
+    "team_min_horizon",
     "team_information",
     "solver",
     "node_limit",

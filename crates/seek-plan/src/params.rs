@@ -52,6 +52,12 @@ pub enum TeamHorizon {
     /// price one robot pays for one in time, and the belief it leaves is as good as `N`
     /// rounds of one robot would leave, so its window may be as long as theirs together.
     Round,
+    /// `"distance"`: not eq. (10) but the belief's mean Manhattan distance from the
+    /// nearest robot, `floor(sum_x pi(x) min_r |x - x_r|_1)`: the team walks, without
+    /// measuring, as far as it expects to need to reach the source, and measures there.
+    /// Long windows while the source is far (where eq. (10)'s broad belief would measure
+    /// often and learn little), short ones once the team is in the source's region.
+    Distance,
 }
 
 impl TeamHorizon {
@@ -111,6 +117,11 @@ pub struct BlmpcParams {
     /// `[1, 200]`. Default: `max_horizon`. One robot is not affected.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub team_max_horizon: Option<usize>,
+    /// Smallest window of a team of two or more robots (the floor of its window rule); in
+    /// `[1, 200]` and at most the team's largest window. Default 1. One robot is not
+    /// affected.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub team_min_horizon: Option<usize>,
     /// Weight of a team's end-cell information (bits; `docs/teams.md`): each robot's
     /// terminal reward gains this times the information its window's closing measurement
     /// adds to its teammates' (hit or no hit). Finite and `>= 0`; default 0. One robot is not
@@ -138,6 +149,7 @@ impl Default for BlmpcParams {
             safety_node_limit: DEFAULT_SAFETY_NODE_LIMIT,
             team_horizon: TeamHorizon::Robot,
             team_max_horizon: None,
+            team_min_horizon: None,
             team_information: 0.0,
         }
     }
@@ -188,6 +200,23 @@ impl BlmpcParams {
                 team_max,
                 "must be in [1, 200]",
             ));
+        }
+        if let Some(team_min) = self.team_min_horizon {
+            if !(1..=MAX_HORIZON_LIMIT).contains(&team_min) {
+                return Err(ParamError::new(
+                    "team_min_horizon",
+                    team_min,
+                    "must be in [1, 200]",
+                ));
+            }
+            let team_max = self.team_max_horizon.unwrap_or(self.max_horizon);
+            if team_min > team_max {
+                return Err(ParamError::new(
+                    "team_min_horizon",
+                    team_min,
+                    format!("must be <= the team's largest window ({team_max})"),
+                ));
+            }
         }
         if !(self.team_information.is_finite() && self.team_information >= 0.0) {
             return Err(ParamError::new(
@@ -324,6 +353,28 @@ mod tests {
             }),
             "team_information must be finite and >= 0, got NaN"
         );
+        assert_eq!(
+            message(BlmpcParams {
+                team_min_horizon: Some(0),
+                ..d()
+            }),
+            "team_min_horizon must be in [1, 200], got 0"
+        );
+        assert_eq!(
+            message(BlmpcParams {
+                team_min_horizon: Some(16),
+                team_max_horizon: Some(15),
+                ..d()
+            }),
+            "team_min_horizon must be <= the team's largest window (15), got 16"
+        );
+        assert_eq!(
+            message(BlmpcParams {
+                team_min_horizon: Some(41),
+                ..d()
+            }),
+            "team_min_horizon must be <= the team's largest window (40), got 41"
+        );
         // Boundaries that are allowed.
         assert!(
             BlmpcParams {
@@ -332,6 +383,7 @@ mod tests {
                 measurement_cost: 0.0,
                 max_horizon: 1,
                 team_max_horizon: Some(200),
+                team_min_horizon: Some(200),
                 ..d()
             }
             .validate()
@@ -345,7 +397,7 @@ mod tests {
             "alpha = 0.25\nlambda = 1.5\nkappa = 8.0\nmeasurement_cost = 4.0\nmax_horizon = 12\n\
              horizon_entropy = \"nats\"\nsolver = \"exhaustive\"\nnode_limit = 5\n\
              safety_node_limit = 7\nteam_horizon = \"round\"\nteam_max_horizon = 9\n\
-             team_information = 0.25\n",
+             team_information = 0.25\nteam_min_horizon = 3\n",
         )
         .unwrap();
         assert_eq!(
@@ -362,6 +414,7 @@ mod tests {
                 safety_node_limit: 7,
                 team_horizon: TeamHorizon::Round,
                 team_max_horizon: Some(9),
+                team_min_horizon: Some(3),
                 team_information: 0.25,
             }
         );
@@ -378,5 +431,7 @@ mod tests {
         let bad_team = toml::from_str::<BlmpcParams>("team_horizon = \"rounds\"").unwrap_err();
         assert!(bad_team.to_string().contains("rounds"), "{bad_team}");
         assert!(bad_team.to_string().contains("team_horizon"), "{bad_team}");
+        let distance: BlmpcParams = toml::from_str("team_horizon = \"distance\"").unwrap();
+        assert_eq!(distance.team_horizon, TeamHorizon::Distance);
     }
 }

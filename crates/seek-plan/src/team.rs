@@ -31,10 +31,11 @@
 //! (recursively) and is the reference its gap is measured against
 //! (`cargo run --release -p seek-plan --example team_gap`, `docs/teams.md`).
 
-use seek_bayes::GridMap;
+use seek_bayes::{GridMap, Posterior};
 use seek_core::{Cell, Grid, Motion, VisitCounts};
 use seek_policy::{Error, Plan, PlanInfo, Result, SearchState};
 
+use crate::horizon::{planning_horizon, steps_within_budget};
 use crate::params::TeamHorizon;
 use crate::policy::BlmpcPolicy;
 use crate::problem::Problem;
@@ -51,6 +52,24 @@ pub const TEAM_PASSES: usize = 3;
 /// single-robot safety limit on each. A response cut short keeps its best plan, counts as
 /// not proven optimal (`unproven_plans`), and is kept only if it improves the team's `J`.
 pub const TEAM_NODE_LIMIT: u64 = 200_000;
+
+/// The belief's mean Manhattan distance from the nearest robot,
+/// `sum_x pi(x) min_r |x - x_r|_1`, in steps (the window of `team_horizon = "distance"`).
+/// Summed in cell order, so the same on every thread count.
+fn mean_distance_to_team(posterior: &Posterior, robots: &[Cell]) -> f64 {
+    let grid = posterior.grid();
+    let mut mean = 0.0;
+    for y in 0..grid.height() {
+        for (x, &p) in posterior.row(y).iter().enumerate() {
+            if p > 0.0 {
+                let cell = Cell::new(x, y);
+                let nearest = robots.iter().map(|r| r.manhattan(cell)).min();
+                mean += p * nearest.unwrap_or(0) as f64;
+            }
+        }
+    }
+    mean
+}
 
 /// The plans of a team and what the search found.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,8 +89,10 @@ pub struct TeamSolution {
 impl BlmpcPolicy {
     /// The team's window: the horizon of eq. (10) on the shared belief, cut by the budget.
     /// For two or more robots `team_horizon = "round"` counts the round's `N` measurements
-    /// in the cost `S`, and `team_max_horizon` replaces `max_horizon` as the clamp; one
-    /// robot's window is eq. (10) as the parameters give it.
+    /// in the cost `S`, `"distance"` takes the belief's mean Manhattan distance from the
+    /// nearest robot instead of eq. (10), and the window lies within `team_min_horizon`
+    /// (default 1) and `team_max_horizon` (default `max_horizon`); one robot's window is
+    /// eq. (10) as the parameters give it.
     pub fn team_horizon(&self, states: &[SearchState<'_>]) -> Result<usize> {
         let lead = states
             .first()
@@ -83,18 +104,27 @@ impl BlmpcPolicy {
             return self.horizon(lead);
         }
         let p = self.params();
-        // The measurements one round's cost counts: one (`"robot"`) or every robot's.
-        let measurements = match p.team_horizon {
-            TeamHorizon::Robot => 1.0,
-            TeamHorizon::Round => states.len() as f64,
-        };
         let clamp = p.team_max_horizon.unwrap_or(p.max_horizon);
-        self.window(
-            lead,
-            self.entropy(lead),
-            measurements * p.measurement_cost,
-            clamp,
-        )
+        let rule = match p.team_horizon {
+            // Eq. (10) with one measurement's cost (`"robot"`) or every robot's (`"round"`).
+            TeamHorizon::Robot | TeamHorizon::Round => {
+                let measurements = if p.team_horizon == TeamHorizon::Round {
+                    states.len() as f64
+                } else {
+                    1.0
+                };
+                let cost = measurements * p.measurement_cost;
+                planning_horizon(p.kappa, cost, self.entropy(lead), clamp)
+            }
+            TeamHorizon::Distance => {
+                let robots: Vec<Cell> = states.iter().map(|s| s.robot).collect();
+                let distance = mean_distance_to_team(lead.posterior, &robots);
+                // Finite and at most the grid's diameter: the cast cannot overflow.
+                (distance.floor() as usize).min(clamp)
+            }
+        };
+        let window = rule.max(p.team_min_horizon.unwrap_or(1)).min(clamp);
+        Ok(window.min(steps_within_budget(lead.costs, lead.budget_left)?))
     }
 
     /// What every robot's problem of one team decision shares: the window, the belief's

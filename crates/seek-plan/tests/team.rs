@@ -250,3 +250,45 @@ fn the_round_horizon_counts_every_robots_measurement() {
     let plans = robot.plan_team(&team(2), &mut rng).unwrap();
     assert!(plans.iter().all(|p| p.steps.len() == 7), "{plans:?}");
 }
+
+#[test]
+fn the_distance_horizon_is_the_beliefs_mean_distance_from_the_nearest_robot() {
+    // Mass 1/2 at (3, 0), 1/4 at (20, 20), 1/4 at (10, 7) on 21 x 21; robots at (0, 0) and
+    // (10, 0). Nearest-robot distances 3, 30 and 7: the mean is 1.5 + 7.5 + 1.75 = 10.75
+    // steps, so the window is 10. A third robot at (20, 19) brings (20, 20) to 1 step:
+    // 1.5 + 0.25 + 1.75 = 3.5, a window of 3.
+    let grid = Grid::new(21, 21).unwrap();
+    let mut weights = vec![0.0; grid.len()];
+    weights[grid.index(Cell::new(3, 0))] = 0.5;
+    weights[grid.index(Cell::new(20, 20))] = 0.25;
+    weights[grid.index(Cell::new(10, 7))] = 0.25;
+    let world = World {
+        model: model(grid, true),
+        motion: Motion::new(Connectivity::Four, true),
+        posterior: Posterior::from_weights(grid, &weights).unwrap(),
+        visits: VisitCounts::new(grid),
+        robot: Cell::new(0, 0),
+    };
+    let two = [Cell::new(0, 0), Cell::new(10, 0)];
+    let three = [Cell::new(0, 0), Cell::new(10, 0), Cell::new(20, 19)];
+    let with = |extra: &str| {
+        toml::from_str::<BlmpcParams>(&format!("team_horizon = \"distance\"\n{extra}"))
+            .unwrap()
+            .validate()
+            .unwrap()
+    };
+    let window = |p: &BlmpcPolicy, cells: &[Cell]| p.team_horizon(&states(&world, cells));
+    let distance = with("");
+    assert_eq!(window(&distance, &two).unwrap(), 10);
+    assert_eq!(window(&distance, &three).unwrap(), 3);
+    // Within the team's floor and clamp.
+    assert_eq!(window(&with("team_min_horizon = 12"), &two).unwrap(), 12);
+    assert_eq!(window(&with("team_min_horizon = 4"), &three).unwrap(), 4);
+    assert_eq!(window(&with("team_max_horizon = 8"), &two).unwrap(), 8);
+    // One robot keeps eq. (10): H = 1.5 bits, floor(10 * 5 / 1.5) = 33.
+    assert_eq!(window(&distance, &two[..1]).unwrap(), 33);
+    // The plans a team gets are of that length.
+    let mut rng = Pcg64::seed_from_u64(5);
+    let plans = distance.plan_team(&states(&world, &two), &mut rng).unwrap();
+    assert!(plans.iter().all(|p| p.steps.len() == 10), "{plans:?}");
+}
