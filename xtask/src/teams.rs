@@ -123,7 +123,7 @@ pub(crate) fn teams(ws: &Workspace, quick: bool, fresh: bool) -> Result<Vec<Outp
          `max_time` 20,000 s), every robot starting at Table I's start cell; {n} episodes per \
          row, seed 2021. `shared`: one belief, every robot's measurement fused, the policy \
          planning for the team (BLMPC: the joint problem (11) by iterated best response, its \
-         window eq. (10) with the round's N measurements as its cost, at most 15 steps, \
+         window the belief's mean Manhattan distance from the nearest robot, 8 to 40 steps, \
          each robot's terminal reward with 3 times the information its closing measurement \
          adds to its teammates'; \
          expected rate: robot by robot, the cells the robots before it will search spent); \
