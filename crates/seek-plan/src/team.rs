@@ -105,22 +105,18 @@ impl BlmpcPolicy {
         }
         let p = self.params();
         let clamp = p.team_max_horizon.unwrap_or(p.max_horizon);
+        // Eq. (10) with the cost of `measurements` measurements of `S` each.
+        let eq10 = |measurements: f64| {
+            let cost = measurements * p.measurement_cost;
+            planning_horizon(p.kappa, cost, self.entropy(lead), clamp)
+        };
         let rule = match p.team_horizon {
-            // Eq. (10) with one measurement's cost (`"robot"`) or every robot's (`"round"`).
-            TeamHorizon::Robot | TeamHorizon::Round => {
-                let measurements = if p.team_horizon == TeamHorizon::Round {
-                    states.len() as f64
-                } else {
-                    1.0
-                };
-                let cost = measurements * p.measurement_cost;
-                planning_horizon(p.kappa, cost, self.entropy(lead), clamp)
-            }
+            TeamHorizon::Robot => eq10(1.0),
+            TeamHorizon::Round => eq10(states.len() as f64),
             TeamHorizon::Distance => {
                 let robots: Vec<Cell> = states.iter().map(|s| s.robot).collect();
-                let distance = mean_distance_to_team(lead.posterior, &robots);
-                // Finite and at most the grid's diameter: the cast cannot overflow.
-                (distance.floor() as usize).min(clamp)
+                // At most the grid's diameter: the cast neither overflows nor wraps.
+                mean_distance_to_team(lead.posterior, &robots).floor() as usize
             }
         };
         let window = rule.max(p.team_min_horizon.unwrap_or(1)).min(clamp);
