@@ -524,6 +524,22 @@ impl Posterior {
         }
         total
     }
+
+    /// Mean Manhattan distance from the nearest of `cells` to the source,
+    /// `sum_theta pi(theta) min_c |theta - c|_1` (a team's distance from the source; for one
+    /// cell, [`Posterior::mean_distance`] with `manhattan = true`). Empty `cells` count 0.
+    #[must_use]
+    pub fn mean_distance_to_nearest(&self, cells: &[Cell]) -> f64 {
+        let mut total = 0.0;
+        for y in 0..self.grid.height() {
+            for (x, &p) in self.row(y).iter().enumerate() {
+                let c = Cell::new(x, y);
+                let d = cells.iter().map(|&r| c.manhattan(r)).min().unwrap_or(0);
+                total += p * d as f64;
+            }
+        }
+        total
+    }
 }
 
 #[cfg(test)]
@@ -582,5 +598,26 @@ mod tests {
             via_update.update(&model, at, z).unwrap();
         }
         assert_eq!(via_update, slow);
+    }
+
+    #[test]
+    fn the_mean_distance_to_the_nearest_cell() {
+        // Mass 1/2 at (3, 0), 1/4 at (6, 6), 1/4 at (5, 2) on 7 x 7; cells (0, 0) and (5, 0):
+        // nearest distances 2 (from (5, 0)), 7 and 2, so 1 + 1.75 + 0.5 = 3.25.
+        let grid = Grid::new(7, 7).unwrap();
+        let mut w = vec![0.0; grid.len()];
+        w[grid.index(Cell::new(3, 0))] = 0.5;
+        w[grid.index(Cell::new(6, 6))] = 0.25;
+        w[grid.index(Cell::new(5, 2))] = 0.25;
+        let pi = Posterior::from_weights(grid, &w).unwrap();
+        let two = [Cell::new(0, 0), Cell::new(5, 0)];
+        assert_eq!(pi.mean_distance_to_nearest(&two), 3.25);
+        assert_eq!(pi.mean_distance_to_nearest(&[]), 0.0);
+        // One cell: the Manhattan mean distance, to the bit, on a spread belief.
+        let spread: Vec<f64> = (0..grid.len()).map(|i| 1.0 + (i % 5) as f64).collect();
+        let pi = Posterior::from_weights(grid, &spread).unwrap();
+        for c in [Cell::new(0, 0), Cell::new(3, 4), Cell::new(6, 1)] {
+            assert_eq!(pi.mean_distance_to_nearest(&[c]), pi.mean_distance(c, true));
+        }
     }
 }

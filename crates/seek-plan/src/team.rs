@@ -31,7 +31,7 @@
 //! (recursively) and is the reference its gap is measured against
 //! (`cargo run --release -p seek-plan --example team_gap`, `docs/teams.md`).
 
-use seek_bayes::{GridMap, Posterior};
+use seek_bayes::GridMap;
 use seek_core::{Cell, Grid, Motion, VisitCounts};
 use seek_policy::{Error, Plan, PlanInfo, Result, SearchState};
 
@@ -52,24 +52,6 @@ pub const TEAM_PASSES: usize = 3;
 /// single-robot safety limit on each. A response cut short keeps its best plan, counts as
 /// not proven optimal (`unproven_plans`), and is kept only if it improves the team's `J`.
 pub const TEAM_NODE_LIMIT: u64 = 200_000;
-
-/// The belief's mean Manhattan distance from the nearest robot,
-/// `sum_x pi(x) min_r |x - x_r|_1`, in steps (the window of `team_horizon = "distance"`).
-/// Summed in cell order, so the same on every thread count.
-fn mean_distance_to_team(posterior: &Posterior, robots: &[Cell]) -> f64 {
-    let grid = posterior.grid();
-    let mut mean = 0.0;
-    for y in 0..grid.height() {
-        for (x, &p) in posterior.row(y).iter().enumerate() {
-            if p > 0.0 {
-                let cell = Cell::new(x, y);
-                let nearest = robots.iter().map(|r| r.manhattan(cell)).min();
-                mean += p * nearest.unwrap_or(0) as f64;
-            }
-        }
-    }
-    mean
-}
 
 /// The plans of a team and what the search found.
 #[derive(Debug, Clone, PartialEq)]
@@ -116,7 +98,7 @@ impl BlmpcPolicy {
             TeamHorizon::Distance => {
                 let robots: Vec<Cell> = states.iter().map(|s| s.robot).collect();
                 // At most the grid's diameter: the cast neither overflows nor wraps.
-                mean_distance_to_team(lead.posterior, &robots).floor() as usize
+                lead.posterior.mean_distance_to_nearest(&robots).floor() as usize
             }
         };
         let window = rule.max(p.team_min_horizon.unwrap_or(1)).min(clamp);
