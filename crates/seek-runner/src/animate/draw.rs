@@ -8,6 +8,7 @@ use plotters::prelude::*;
 use seek_core::Cell;
 
 use crate::Result;
+use crate::plot::lines::path_elements;
 use crate::plot::{blues, plot_error, star};
 use crate::timeline::Timeline;
 
@@ -182,27 +183,15 @@ fn draw_panel<DB: DrawingBackend>(
         .map_err(plot_error)?;
 
     // The path so far, then the plan made at the last decision, then the measurements.
-    let path: Vec<(f64, f64)> = tl.path[..path_len]
-        .iter()
-        .map(|&(_, c)| centre(c))
-        .collect();
+    let path = tl.path[..path_len].iter().map(|&(_, c)| c);
     chart
-        .draw_series(std::iter::once(PathElement::new(
-            path,
-            colour.stroke_width(2),
-        )))
+        .draw_series(path_elements(path, centre, colour.stroke_width(2)))
         .map_err(plot_error)?;
     if let (Some(d), None) = (current, found) {
         if !d.plan.is_empty() {
-            let plan: Vec<(f64, f64)> = std::iter::once(d.cell)
-                .chain(d.plan.iter().copied())
-                .map(centre)
-                .collect();
+            let plan = std::iter::once(d.cell).chain(d.plan.iter().copied());
             chart
-                .draw_series(std::iter::once(PathElement::new(
-                    plan,
-                    PLAN.stroke_width(2),
-                )))
+                .draw_series(path_elements(plan, centre, PLAN.stroke_width(2)))
                 .map_err(plot_error)?;
             if let Some(&end) = d.plan.last() {
                 chart

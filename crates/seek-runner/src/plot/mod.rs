@@ -9,6 +9,7 @@
 //! robot (`robots.rs`), estimated source parameters in a strip under the map
 //! (`parameters.rs`); `scaling.rs` draws log-log scaling panels (the teams table's figure).
 
+pub(crate) mod lines;
 mod parameters;
 pub(crate) mod png;
 mod robots;
@@ -389,12 +390,13 @@ fn draw<DB: DrawingBackend>(
     };
     for (s, &offset) in series.iter().zip(offsets) {
         let colour = s.colour;
-        let points: Vec<(f64, f64)> = s.trace.path.iter().map(|&c| at(c, offset)).collect();
+        let line = lines::path_elements(
+            s.trace.path.iter().copied(),
+            |c| at(c, offset),
+            colour.stroke_width(3),
+        );
         chart
-            .draw_series(std::iter::once(PathElement::new(
-                points,
-                colour.stroke_width(3),
-            )))
+            .draw_series(line)
             .map_err(plot_error)?
             .label(s.label.clone())
             .legend(move |(x, y)| {
