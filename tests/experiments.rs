@@ -244,6 +244,11 @@ fn every_policy_kind_runs_and_names_its_bad_parameters() {
             "policies.p.team_min_horizon = 50",
         ),
         (
+            "blmpc",
+            "team_spacing = 300",
+            "policies.p.team_spacing = 300",
+        ),
+        (
             "expected-rate",
             "tie_tolerance = 1.0",
             "policies.p.tie_tolerance = 1.0",

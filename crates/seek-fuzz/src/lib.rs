@@ -284,7 +284,7 @@ const KINDS: [&str; 8] = [
     "random-walk",
     "walk",
 ];
-const POLICY: [&str; 14] = [
+const POLICY: [&str; 15] = [
     "alpha",
     "lambda",
     "kappa",
@@ -295,6 +295,7 @@ const POLICY: [&str; 14] = [
     "team_max_horizon",
     "team_min_horizon",
     "team_information",
+    "team_spacing",
     "solver",
     "node_limit",
     "tie_tolerance",

@@ -106,7 +106,7 @@ pub use reward::{
     Decision, DetectionReward, InformationReward, RewardTables, RewardTerm, TerminalReward,
 };
 pub use solver::{BranchAndBound, Exhaustive, Solution, Solver};
-pub use team::{TEAM_NODE_LIMIT, TEAM_PASSES, TeamSolution};
+pub use team::{SPACING_PENALTY, TEAM_NODE_LIMIT, TEAM_PASSES, TeamSolution};
 pub use terms::{DetectionTermParams, InformationTermParams, TerminalTermParams};
 
 // The README's example runs with the doc tests, so the registry page cannot drift.

@@ -128,6 +128,18 @@ pub struct BlmpcParams {
     /// affected.
     #[serde(skip_serializing_if = "is_zero")]
     pub team_information: f64,
+    /// Spacing of a team's end cells while the source is far (Manhattan cells;
+    /// `docs/teams.md`): while the belief's mean Manhattan distance from the nearest robot is
+    /// at least the team's largest window, a robot's window ending fewer than this many
+    /// cells from a teammate's end costs [`SPACING_PENALTY`](crate::SPACING_PENALTY) per
+    /// such teammate. In `[0, 200]`; default 0 (off). One robot is not affected.
+    #[serde(skip_serializing_if = "is_zero_usize")]
+    pub team_spacing: usize,
+}
+
+/// Whether a count is at its default, 0 (not serialised then).
+fn is_zero_usize(x: &usize) -> bool {
+    *x == 0
 }
 
 /// Whether a weight is at its default, 0 (not serialised then).
@@ -151,6 +163,7 @@ impl Default for BlmpcParams {
             team_max_horizon: None,
             team_min_horizon: None,
             team_information: 0.0,
+            team_spacing: 0,
         }
     }
 }
@@ -223,6 +236,13 @@ impl BlmpcParams {
                 "team_information",
                 self.team_information,
                 "must be finite and >= 0",
+            ));
+        }
+        if self.team_spacing > MAX_HORIZON_LIMIT {
+            return Err(ParamError::new(
+                "team_spacing",
+                self.team_spacing,
+                "must be in [0, 200]",
             ));
         }
         if self.node_limit == 0 {
@@ -375,6 +395,13 @@ mod tests {
             }),
             "team_min_horizon must be <= the team's largest window (40), got 41"
         );
+        assert_eq!(
+            message(BlmpcParams {
+                team_spacing: 201,
+                ..d()
+            }),
+            "team_spacing must be in [0, 200], got 201"
+        );
         // Boundaries that are allowed.
         assert!(
             BlmpcParams {
@@ -384,6 +411,7 @@ mod tests {
                 max_horizon: 1,
                 team_max_horizon: Some(200),
                 team_min_horizon: Some(200),
+                team_spacing: 200,
                 ..d()
             }
             .validate()
@@ -397,7 +425,7 @@ mod tests {
             "alpha = 0.25\nlambda = 1.5\nkappa = 8.0\nmeasurement_cost = 4.0\nmax_horizon = 12\n\
              horizon_entropy = \"nats\"\nsolver = \"exhaustive\"\nnode_limit = 5\n\
              safety_node_limit = 7\nteam_horizon = \"round\"\nteam_max_horizon = 9\n\
-             team_information = 0.25\nteam_min_horizon = 3\n",
+             team_information = 0.25\nteam_min_horizon = 3\nteam_spacing = 20\n",
         )
         .unwrap();
         assert_eq!(
@@ -416,6 +444,7 @@ mod tests {
                 team_max_horizon: Some(9),
                 team_min_horizon: Some(3),
                 team_information: 0.25,
+                team_spacing: 20,
             }
         );
         let empty: BlmpcParams = toml::from_str("").unwrap();

@@ -53,6 +53,12 @@ pub const TEAM_PASSES: usize = 3;
 /// not proven optimal (`unproven_plans`), and is kept only if it improves the team's `J`.
 pub const TEAM_NODE_LIMIT: u64 = 200_000;
 
+/// What a robot's window ending fewer than `team_spacing` cells from a teammate's end
+/// costs, per such teammate, while the spacing holds (`docs/teams.md`): far above any
+/// window's reward from the built-in terms (probabilities, rates and bits of order one per
+/// cell), so that such an end is taken only where every reachable end is one.
+pub const SPACING_PENALTY: f64 = 1e6;
+
 /// The plans of a team and what the search found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TeamSolution {
@@ -105,16 +111,27 @@ impl BlmpcPolicy {
         Ok(window.min(steps_within_budget(lead.costs, lead.budget_left)?))
     }
 
-    /// What every robot's problem of one team decision shares: the window, the belief's
-    /// entropy and its expected-rate map (computed once, not once per robot and response).
-    fn shared<'a>(&self, lead: &SearchState<'a>, horizon: usize) -> Shared<'a> {
-        let weight = self.params().team_information;
+    /// What every robot's problem of one team decision of `states` shares: the window, the
+    /// belief's entropy and its expected-rate map (computed once, not once per robot and
+    /// response), the end-cell information and the spacing of the ends.
+    fn shared<'a>(&self, states: &[SearchState<'a>], horizon: usize) -> Shared<'a> {
+        let lead = &states[0];
+        let p = self.params();
+        let weight = p.team_information;
         Shared {
             horizon,
             entropy: self.entropy(lead),
             // A map that cannot be computed is left to the terms, which report why.
             expected_rate: lead.expected_rate_map().ok(),
             information: (weight > 0.0).then(|| EndInformation::new(lead, weight)),
+            spacing: if p.team_spacing > 0 && states.len() > 1 {
+                let robots: Vec<Cell> = states.iter().map(|s| s.robot).collect();
+                let far = p.team_max_horizon.unwrap_or(p.max_horizon) as f64;
+                let distance = lead.posterior.mean_distance_to_nearest(&robots);
+                if distance >= far { p.team_spacing } else { 0 }
+            } else {
+                0
+            },
         }
     }
 
@@ -133,13 +150,19 @@ impl BlmpcPolicy {
             .information
             .as_ref()
             .map(|i| i.given(state.robot, ends));
-        let gain = given.as_ref().map(|g| move |x: Cell| g.gain(x));
+        let spacing = shared.spacing;
+        let crowded = |x: Cell| ends.iter().filter(|e| e.manhattan(x) < spacing).count();
+        let terminal = |x: Cell| {
+            let gain = given.as_ref().map_or(0.0, |g| g.gain(x));
+            gain - SPACING_PENALTY * crowded(x) as f64
+        };
+        let extra = (given.is_some() || spacing > 0).then_some(&terminal);
         self.problem_with_terminal(
             &own,
             shared.horizon,
             shared.entropy,
             shared.expected_rate.as_ref(),
-            gain.as_ref().map(|g| g as &dyn Fn(Cell) -> f64),
+            extra.map(|t| t as &dyn Fn(Cell) -> f64),
         )
     }
 
@@ -180,7 +203,7 @@ impl BlmpcPolicy {
                 "one plan of the same length per robot".into(),
             ));
         }
-        let shared = self.shared(&states[0], horizon);
+        let shared = self.shared(states, horizon);
         self.chain_value(states, plans, &shared)
     }
 
@@ -223,7 +246,7 @@ impl BlmpcPolicy {
         let Some(lead) = states.first() else {
             return Err(Error::InvalidPlan("a team needs at least one robot".into()));
         };
-        let shared = self.shared(lead, horizon);
+        let shared = self.shared(states, horizon);
         let mut proven = true;
         let mut nodes = 0;
         // Sequential: each robot responds to the robots before it.
@@ -309,7 +332,7 @@ impl BlmpcPolicy {
         let Some(lead) = states.first() else {
             return Err(Error::InvalidPlan("a team needs at least one robot".into()));
         };
-        let shared = self.shared(lead, horizon);
+        let shared = self.shared(states, horizon);
         let mut visits = lead.visits.clone();
         let mut best = (f64::NEG_INFINITY, Vec::new());
         let mut plans = Vec::with_capacity(states.len());
@@ -382,6 +405,8 @@ struct Shared<'a> {
     expected_rate: Option<GridMap>,
     /// The end-cell information, when `team_information` is on.
     information: Option<EndInformation<'a>>,
+    /// The ends' spacing of this decision: `team_spacing` while the source is far, else 0.
+    spacing: usize,
 }
 
 /// The last cell of each plan (a robot's end cell; none for an empty plan).

@@ -8,7 +8,7 @@ use rand_pcg::Pcg64;
 
 use seek_bayes::Posterior;
 use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
-use seek_plan::{BlmpcParams, BlmpcPolicy, SolverKind, TEAM_PASSES};
+use seek_plan::{BlmpcParams, BlmpcPolicy, SPACING_PENALTY, SolverKind, TEAM_PASSES};
 use seek_policy::{Policy, SearchState};
 
 use common::{World, every_plan, model, random_plan, states};
@@ -291,4 +291,59 @@ fn the_distance_horizon_is_the_beliefs_mean_distance_from_the_nearest_robot() {
     let mut rng = Pcg64::seed_from_u64(5);
     let plans = distance.plan_team(&states(&world, &two), &mut rng).unwrap();
     assert!(plans.iter().all(|p| p.steps.len() == 10), "{plans:?}");
+}
+
+#[test]
+fn the_ends_keep_their_spacing_while_the_source_is_far_and_meet_when_it_is_near() {
+    // Two robots at (2, 10) of 21 x 21 and a belief certain of one cell; windows of 4 steps
+    // reach nothing of its mass, so each end is scored by its expected rate alone, highest
+    // at (6, 10), the reachable cell nearest the source: without spacing both robots end
+    // there.
+    let grid = Grid::new(21, 21).unwrap();
+    let world_with = |source: Cell| {
+        let mut weights = vec![0.0; grid.len()];
+        weights[grid.index(source)] = 1.0;
+        World {
+            model: model(grid, true),
+            motion: Motion::new(Connectivity::Four, true),
+            posterior: Posterior::from_weights(grid, &weights).unwrap(),
+            visits: VisitCounts::new(grid),
+            robot: Cell::new(2, 10),
+        }
+    };
+    let with = |spacing: usize| {
+        toml::from_str::<BlmpcParams>(&format!("team_max_horizon = 10\nteam_spacing = {spacing}"))
+            .unwrap()
+            .validate()
+            .unwrap()
+    };
+    let both = [Cell::new(2, 10), Cell::new(2, 10)];
+    let ends = |p: &BlmpcPolicy, world: &World| {
+        let team = p.solve_team_with_horizon(&states(world, &both), 4).unwrap();
+        assert!(team.plans.iter().all(|plan| plan.len() == 4), "{team:?}");
+        (team.plans[0][3], team.plans[1][3], team)
+    };
+    // Far: the mean distance, 13 steps, is at least the team's largest window (10).
+    let far = world_with(Cell::new(15, 10));
+    let (a, b, plain) = ends(&with(0), &far);
+    assert_eq!((a, b), (Cell::new(6, 10), Cell::new(6, 10)));
+    let (a, b, _) = ends(&with(3), &far);
+    assert!(
+        a.manhattan(b) >= 3,
+        "ends {a:?} and {b:?} closer than 3 cells"
+    );
+    // The team's objective counts the crowded pair once: the plain plans lose the penalty.
+    let crowded = with(3)
+        .team_objective(&states(&far, &both), &plain.plans)
+        .unwrap();
+    assert!(
+        (plain.value - SPACING_PENALTY - crowded).abs() < 1e-6,
+        "{} against {crowded}",
+        plain.value
+    );
+    // Near: the mean distance, 8 steps, is under the largest window; the spacing is off and
+    // the robots end together again.
+    let near = world_with(Cell::new(10, 10));
+    let (a, b, _) = ends(&with(3), &near);
+    assert_eq!((a, b), (Cell::new(6, 10), Cell::new(6, 10)));
 }
