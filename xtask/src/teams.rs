@@ -253,7 +253,7 @@ pub(crate) fn teams(ws: &Workspace, quick: bool, fresh: bool) -> Result<Vec<Outp
         let ratio = shared / one;
         writeln!(
             md,
-            "- {title}: shared BLMPC with 4 robots takes {ratio:.2} of one robot's time (<= 0.4): {}.",
+            "- {title}: shared BLMPC with 4 robots takes {ratio:.3} of one robot's time (<= 0.4): {}.",
             met(ratio <= 0.4)
         )?;
         let apart = shared + shared_ci < independent - independent_ci;
