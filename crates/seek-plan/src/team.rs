@@ -23,6 +23,12 @@
 //! round's joint measurement, the same in every order by the chain rule, and the responses
 //! stay exact and a potential game.
 //!
+//! With `team_spacing = d`, while the belief's mean Manhattan distance from the nearest robot
+//! is at least the team's largest window, each robot's terminal table also loses
+//! [`SPACING_PENALTY`] for every other robot's end within `d - 1` cells of its own: a
+//! pairwise, symmetric term, so `J` counts each crowded pair once and the game keeps its
+//! potential (`docs/teams.md`).
+//!
 //! `BlmpcPolicy::plan_team` ([`seek_policy::Policy::plan_team`]) starts from the sequential plan (robot 1 alone, robot 2 given
 //! robot 1, ...) and then lets each robot in turn respond to all the others, at most
 //! [`TEAM_PASSES`] rounds, keeping a response only when it is strictly better. The result is
