@@ -245,8 +245,8 @@ fn every_policy_kind_runs_and_names_its_bad_parameters() {
         ),
         (
             "blmpc",
-            "team_spacing = 300",
-            "policies.p.team_spacing = 300",
+            "team_spacing = -1.0",
+            "policies.p.team_spacing = -1.0",
         ),
         (
             "expected-rate",

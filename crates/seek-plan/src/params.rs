@@ -128,18 +128,15 @@ pub struct BlmpcParams {
     /// affected.
     #[serde(skip_serializing_if = "is_zero")]
     pub team_information: f64,
-    /// Spacing of a team's end cells while the source is far (Manhattan cells;
-    /// `docs/teams.md`): while the belief's mean Manhattan distance from the nearest robot is
-    /// at least the team's largest window, a robot's window ending fewer than this many
-    /// cells from a teammate's end costs [`SPACING_PENALTY`](crate::SPACING_PENALTY) per
-    /// such teammate. In `[0, 200]`; default 0 (off). One robot is not affected.
-    #[serde(skip_serializing_if = "is_zero_usize")]
-    pub team_spacing: usize,
-}
-
-/// Whether a count is at its default, 0 (not serialised then).
-fn is_zero_usize(x: &usize) -> bool {
-    *x == 0
+    /// Spacing `s` of a team's end cells while the source is far (`docs/teams.md`): while
+    /// the belief's mean Manhattan distance from the nearest robot is at least the team's
+    /// largest window `I`, a robot's window ending fewer than `floor(2 s I / N)` cells
+    /// (Manhattan) from a teammate's end, `N` the team's robots, costs
+    /// [`SPACING_PENALTY`](crate::SPACING_PENALTY) per such teammate: `s = 1` spreads the
+    /// ends evenly along the `2 I` cells of the window's front. Finite and `>= 0`; default 0
+    /// (off). One robot is not affected.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub team_spacing: f64,
 }
 
 /// Whether a weight is at its default, 0 (not serialised then).
@@ -163,7 +160,7 @@ impl Default for BlmpcParams {
             team_max_horizon: None,
             team_min_horizon: None,
             team_information: 0.0,
-            team_spacing: 0,
+            team_spacing: 0.0,
         }
     }
 }
@@ -238,11 +235,11 @@ impl BlmpcParams {
                 "must be finite and >= 0",
             ));
         }
-        if self.team_spacing > MAX_HORIZON_LIMIT {
+        if !(self.team_spacing.is_finite() && self.team_spacing >= 0.0) {
             return Err(ParamError::new(
                 "team_spacing",
                 self.team_spacing,
-                "must be in [0, 200]",
+                "must be finite and >= 0",
             ));
         }
         if self.node_limit == 0 {
@@ -397,10 +394,17 @@ mod tests {
         );
         assert_eq!(
             message(BlmpcParams {
-                team_spacing: 201,
+                team_spacing: -1.0,
                 ..d()
             }),
-            "team_spacing must be in [0, 200], got 201"
+            "team_spacing must be finite and >= 0, got -1"
+        );
+        assert_eq!(
+            message(BlmpcParams {
+                team_spacing: f64::INFINITY,
+                ..d()
+            }),
+            "team_spacing must be finite and >= 0, got inf"
         );
         // Boundaries that are allowed.
         assert!(
@@ -411,7 +415,7 @@ mod tests {
                 max_horizon: 1,
                 team_max_horizon: Some(200),
                 team_min_horizon: Some(200),
-                team_spacing: 200,
+                team_spacing: 0.0,
                 ..d()
             }
             .validate()
@@ -425,7 +429,7 @@ mod tests {
             "alpha = 0.25\nlambda = 1.5\nkappa = 8.0\nmeasurement_cost = 4.0\nmax_horizon = 12\n\
              horizon_entropy = \"nats\"\nsolver = \"exhaustive\"\nnode_limit = 5\n\
              safety_node_limit = 7\nteam_horizon = \"round\"\nteam_max_horizon = 9\n\
-             team_information = 0.25\nteam_min_horizon = 3\nteam_spacing = 20\n",
+             team_information = 0.25\nteam_min_horizon = 3\nteam_spacing = 1.5\n",
         )
         .unwrap();
         assert_eq!(
@@ -444,7 +448,7 @@ mod tests {
                 team_max_horizon: Some(9),
                 team_min_horizon: Some(3),
                 team_information: 0.25,
-                team_spacing: 20,
+                team_spacing: 1.5,
             }
         );
         let empty: BlmpcParams = toml::from_str("").unwrap();

@@ -23,11 +23,11 @@
 //! round's joint measurement, the same in every order by the chain rule, and the responses
 //! stay exact and a potential game.
 //!
-//! With `team_spacing = d`, while the belief's mean Manhattan distance from the nearest robot
-//! is at least the team's largest window, each robot's terminal table also loses
-//! [`SPACING_PENALTY`] for every other robot's end within `d - 1` cells of its own: a
-//! pairwise, symmetric term, so `J` counts each crowded pair once and the game keeps its
-//! potential (`docs/teams.md`).
+//! With `team_spacing = s`, while the belief's mean Manhattan distance from the nearest robot
+//! is at least the team's largest window `I`, each robot's terminal table also loses
+//! [`SPACING_PENALTY`] for every other robot's end fewer than `d = floor(2 s I / N)` cells
+//! from its own (`N` robots): a pairwise, symmetric term, so `J` counts each crowded pair
+//! once and the game keeps its potential (`docs/teams.md`).
 //!
 //! `BlmpcPolicy::plan_team` ([`seek_policy::Policy::plan_team`]) starts from the sequential plan (robot 1 alone, robot 2 given
 //! robot 1, ...) and then lets each robot in turn respond to all the others, at most
@@ -59,7 +59,7 @@ pub const TEAM_PASSES: usize = 3;
 /// not proven optimal (`unproven_plans`), and is kept only if it improves the team's `J`.
 pub const TEAM_NODE_LIMIT: u64 = 200_000;
 
-/// What a robot's window ending fewer than `team_spacing` cells from a teammate's end
+/// What a robot's window ending within the spacing of a teammate's end (`team_spacing`)
 /// costs, per such teammate, while the spacing holds (`docs/teams.md`): far above any
 /// window's reward from the built-in terms (probabilities, rates and bits of order one per
 /// cell), so that such an end is taken only where every reachable end is one.
@@ -130,11 +130,15 @@ impl BlmpcPolicy {
             // A map that cannot be computed is left to the terms, which report why.
             expected_rate: lead.expected_rate_map().ok(),
             information: (weight > 0.0).then(|| EndInformation::new(lead, weight)),
-            spacing: if p.team_spacing > 0 && states.len() > 1 {
+            spacing: if p.team_spacing > 0.0 && states.len() > 1 {
                 let robots: Vec<Cell> = states.iter().map(|s| s.robot).collect();
-                let far = p.team_max_horizon.unwrap_or(p.max_horizon) as f64;
-                let distance = lead.posterior.mean_distance_to_nearest(&robots);
-                if distance >= far { p.team_spacing } else { 0 }
+                let largest = p.team_max_horizon.unwrap_or(p.max_horizon) as f64;
+                if lead.posterior.mean_distance_to_nearest(&robots) >= largest {
+                    // floor(2 s I / N): the window's front shared among the robots.
+                    (2.0 * p.team_spacing * largest / states.len() as f64).floor() as usize
+                } else {
+                    0
+                }
             } else {
                 0
             },
@@ -411,7 +415,8 @@ struct Shared<'a> {
     expected_rate: Option<GridMap>,
     /// The end-cell information, when `team_information` is on.
     information: Option<EndInformation<'a>>,
-    /// The ends' spacing of this decision: `team_spacing` while the source is far, else 0.
+    /// The ends' spacing of this decision in cells: `floor(2 s I / N)` while the source is
+    /// far, else 0.
     spacing: usize,
 }
 

@@ -311,11 +311,13 @@ fn the_ends_keep_their_spacing_while_the_source_is_far_and_meet_when_it_is_near(
             robot: Cell::new(2, 10),
         }
     };
-    let with = |spacing: usize| {
-        toml::from_str::<BlmpcParams>(&format!("team_max_horizon = 10\nteam_spacing = {spacing}"))
-            .unwrap()
-            .validate()
-            .unwrap()
+    let with = |spacing: f64| {
+        toml::from_str::<BlmpcParams>(&format!(
+            "team_max_horizon = 10\nteam_spacing = {spacing:?}"
+        ))
+        .unwrap()
+        .validate()
+        .unwrap()
     };
     let both = [Cell::new(2, 10), Cell::new(2, 10)];
     let ends = |p: &BlmpcPolicy, world: &World| {
@@ -325,15 +327,28 @@ fn the_ends_keep_their_spacing_while_the_source_is_far_and_meet_when_it_is_near(
     };
     // Far: the mean distance, 13 steps, is at least the team's largest window (10).
     let far = world_with(Cell::new(15, 10));
-    let (a, b, plain) = ends(&with(0), &far);
+    let (a, b, plain) = ends(&with(0.0), &far);
     assert_eq!((a, b), (Cell::new(6, 10), Cell::new(6, 10)));
-    let (a, b, _) = ends(&with(3), &far);
+    // s = 0.35: floor(2 * 0.35 * 10 / 2) = 3 cells.
+    let (a, b, _) = ends(&with(0.35), &far);
     assert!(
         a.manhattan(b) >= 3,
         "ends {a:?} and {b:?} closer than 3 cells"
     );
+    // Three robots share the front: floor(2 * 0.35 * 10 / 3) = 2 cells, so the nearest two of
+    // their ends, at (6, 10), (5, 11) and (5, 9) by the expected rate, are 2 apart, not 3.
+    let three = [both[0]; 3];
+    let team = with(0.35)
+        .solve_team_with_horizon(&states(&far, &three), 4)
+        .unwrap();
+    let e: Vec<Cell> = team.plans.iter().map(|p| p[3]).collect();
+    let nearest = [(0, 1), (0, 2), (1, 2)]
+        .iter()
+        .map(|&(i, j)| e[i].manhattan(e[j]))
+        .min();
+    assert_eq!(nearest, Some(2), "ends {e:?}");
     // The team's objective counts the crowded pair once: the plain plans lose the penalty.
-    let crowded = with(3)
+    let crowded = with(0.35)
         .team_objective(&states(&far, &both), &plain.plans)
         .unwrap();
     assert!(
@@ -344,6 +359,6 @@ fn the_ends_keep_their_spacing_while_the_source_is_far_and_meet_when_it_is_near(
     // Near: the mean distance, 8 steps, is under the largest window; the spacing is off and
     // the robots end together again.
     let near = world_with(Cell::new(10, 10));
-    let (a, b, _) = ends(&with(3), &near);
+    let (a, b, _) = ends(&with(0.35), &near);
     assert_eq!((a, b), (Cell::new(6, 10), Cell::new(6, 10)));
 }
