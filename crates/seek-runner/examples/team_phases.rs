@@ -3,12 +3,13 @@
 //! `--radius` cells (Manhattan) of the source.
 //!
 //! ```text
-//! seek trace CONFIG --policy P --scenario S --episode N --frames 0 --snapshots R --out DIR/N.json
+//! seek trace CONFIG --policy P --scenario S --episode N --frames 0 --snapshots 1 --out DIR/N.json
 //! cargo run --release -p seek-runner --example team_phases -- --radius 10 DIR/*.json
 //! ```
 //!
-//! With posterior snapshots once a round (`--snapshots` the team's robots), it also says how
-//! much of the belief the plans of the rounds after that moment walk over.
+//! With a posterior snapshot after every measurement (`--snapshots 1`: the last one before a
+//! round's plans is the belief they were planned on), it also says how much of the belief
+//! the plans of the rounds after that moment walk over, and its entropy then.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -29,6 +30,8 @@ struct Phases {
     /// The belief each plan after the split walks over, and that of each round's plans together.
     plan_mass: Vec<f64>,
     round_mass: Vec<f64>,
+    /// The belief's entropy (bits) after each of those rounds' measurements.
+    round_entropy: Vec<f64>,
 }
 
 fn mass(probs: &[f64], width: usize, cells: &BTreeSet<Cell>) -> f64 {
@@ -60,12 +63,16 @@ fn phases(path: &Path, radius: usize) -> Result<Phases, String> {
     let (mut step_times, mut measure_times) = (BTreeSet::new(), BTreeSet::new());
     let mut rounds_before = 0;
     let mut posterior: Option<&[f64]> = None;
-    let (mut plan_mass, mut round_mass) = (Vec::new(), Vec::new());
+    let (mut plan_mass, mut round_mass, mut round_entropy) = (Vec::new(), Vec::new(), Vec::new());
     let mut round_cells = BTreeSet::new();
+    let (mut entropy, mut posterior_entropy) = (f64::NAN, f64::NAN);
     for event in &trace.events {
         match event {
-            TraceEvent::Measurement { time, .. } => {
+            TraceEvent::Measurement {
+                time, entropy_bits, ..
+            } => {
                 measure_times.insert(time.to_bits());
+                entropy = *entropy_bits;
             }
             TraceEvent::Step { time, cell, .. } => {
                 step_times.insert(time.to_bits());
@@ -77,9 +84,11 @@ fn phases(path: &Path, radius: usize) -> Result<Phases, String> {
             TraceEvent::Posterior { probs, .. } => {
                 if let Some(p) = posterior.filter(|_| !round_cells.is_empty()) {
                     round_mass.push(mass(p, width, &round_cells));
+                    round_entropy.push(posterior_entropy);
                 }
                 round_cells.clear();
                 posterior = Some(probs);
+                posterior_entropy = entropy;
             }
             TraceEvent::Plan { steps, .. } => {
                 if let (Some(p), Some(_)) = (posterior, near_at) {
@@ -93,6 +102,7 @@ fn phases(path: &Path, radius: usize) -> Result<Phases, String> {
     }
     if let Some(p) = posterior.filter(|_| !round_cells.is_empty()) {
         round_mass.push(mass(p, width, &round_cells));
+        round_entropy.push(posterior_entropy);
     }
     let time = trace.result.search_time;
     Ok(Phases {
@@ -104,6 +114,7 @@ fn phases(path: &Path, radius: usize) -> Result<Phases, String> {
         rounds_after: measure_times.len() - rounds_before,
         plan_mass,
         round_mass,
+        round_entropy,
     })
 }
 
@@ -154,11 +165,11 @@ fn main() -> ExitCode {
         .collect();
     let under = plans.iter().filter(|&&m| m < 0.01).count();
     println!(
-        "| traces | time (s) | shortest walk | walked beyond it | rounds | first robot within {radius} cells (s) | from there to the source (s) | rounds of it | plans after it holding < 1% of the belief | belief the round's plans walk over |"
+        "| traces | time (s) | shortest walk | walked beyond it | rounds | first robot within {radius} cells (s) | from there to the source (s) | rounds of it | plans after it holding < 1% of the belief | belief the round's plans walk over | its entropy (bits) |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     println!(
-        "| {} | {:.1} ± {:.1} | {:.1} | {:.1} | {:.2} | {:.1} | {:.1} | {:.2} | {} of {} | {:.2} |",
+        "| {} | {:.1} ± {:.1} | {:.1} | {:.1} | {:.2} | {:.1} | {:.1} | {:.2} | {} of {} | {:.2} | {:.2} |",
         all.len(),
         time,
         1.96 * sd / n.sqrt(),
@@ -171,6 +182,7 @@ fn main() -> ExitCode {
         under,
         plans.len(),
         mean(all.iter().flat_map(|p| p.round_mass.iter().copied())),
+        mean(all.iter().flat_map(|p| p.round_entropy.iter().copied())),
     );
     ExitCode::SUCCESS
 }
