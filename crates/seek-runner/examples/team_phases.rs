@@ -17,6 +17,7 @@ use std::process::ExitCode;
 
 use seek_core::Cell;
 use seek_runner::load_trace;
+use seek_runner::summary::Stat;
 use seek_sim::TraceEvent;
 
 /// One trace's split.
@@ -119,8 +120,7 @@ fn phases(path: &Path, radius: usize) -> Result<Phases, String> {
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
-    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
-    sum / n.max(1) as f64
+    Stat::of(&values.collect::<Vec<_>>()).map_or(f64::NAN, |s| s.mean)
 }
 
 fn main() -> ExitCode {
@@ -156,9 +156,11 @@ fn main() -> ExitCode {
             }
         }
     }
-    let n = all.len() as f64;
-    let time = mean(all.iter().map(|p| p.time));
-    let sd = (all.iter().map(|p| (p.time - time).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
+    // Mean and 95% half-width as the run summaries give them (Student's t).
+    let time = Stat::of(&all.iter().map(|p| p.time).collect::<Vec<_>>());
+    let (time, half) = time.map_or((f64::NAN, f64::NAN), |s| {
+        (s.mean, s.ci95.unwrap_or(f64::NAN))
+    });
     let plans: Vec<f64> = all
         .iter()
         .flat_map(|p| p.plan_mass.iter().copied())
@@ -172,7 +174,7 @@ fn main() -> ExitCode {
         "| {} | {:.1} ± {:.1} | {:.1} | {:.1} | {:.2} | {:.1} | {:.1} | {:.2} | {} of {} | {:.2} | {:.2} |",
         all.len(),
         time,
-        1.96 * sd / n.sqrt(),
+        half,
         mean(all.iter().map(|p| p.shortest as f64)),
         mean(all.iter().map(|p| p.steps as f64 - p.shortest as f64)),
         mean(all.iter().map(|p| p.rounds as f64)),
