@@ -182,11 +182,14 @@ struct TraceArgs {
     /// The scenario's label (needed when the configuration has a sweep).
     #[arg(long, value_name = "LABEL")]
     scenario: Option<String>,
-    /// A posterior snapshot every K measurements, full f64 (default: none).
+    /// A posterior snapshot every K measurements, full f64, after measurements 1, 1 + K,
+    /// 1 + 2K, ... (default: none). A team's round is one measurement per robot, so K
+    /// equal to the team's size snapshots after robot 0's of each round; K = 1 keeps the
+    /// belief each round's plans were made on (the round's last).
     #[arg(long, value_name = "K", default_value_t = 0)]
     snapshots: usize,
     /// A compact posterior frame (16 bits per cell) every K measurements, for `seek
-    /// animate` and `seek view` (0: none).
+    /// animate` and `seek view` (0: none); counted as --snapshots counts.
     #[arg(long, value_name = "K", default_value_t = 1)]
     frames: usize,
     /// Master seed, instead of the configuration's.
