@@ -104,9 +104,9 @@ pub use expected_rate::{ExpectedRate, ExpectedRateParams};
 pub use infotaxis::{Infotaxis, InfotaxisParams};
 pub use lookahead::{Forecast, Lookahead, OutcomeForecast};
 pub use perseus::{
-    FirstMeasurement, Frame as PerseusFrame, MAX_CELLS as PERSEUS_MAX_CELLS,
-    MAX_OFFSET_CELLS as PERSEUS_MAX_OFFSET_CELLS, Perseus, PerseusParams,
-    Solution as PerseusSolution,
+    Backup as PerseusBackup, FirstMeasurement, Frame as PerseusFrame,
+    MAX_CELLS as PERSEUS_MAX_CELLS, MAX_OFFSET_CELLS as PERSEUS_MAX_OFFSET_CELLS, Perseus,
+    PerseusParams, Solution as PerseusSolution,
 };
 pub use random_walk::{RandomWalk, RandomWalkParams};
 pub use space_aware::{SpaceAwareInfotaxis, SpaceAwareInfotaxisParams, space_aware_value};

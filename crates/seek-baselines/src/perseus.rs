@@ -50,7 +50,8 @@
 //! shared by every cell (`perseus_offset.rs`, after Heinonen et al., PRE 2023): the same
 //! points, backups and policy, every point teaching the one set, plans valued as if the
 //! grid had no walls; for a likelihood that depends on the offset only (checked), grids up
-//! to [`MAX_OFFSET_CELLS`] cells.
+//! to [`MAX_OFFSET_CELLS`] cells. There `backup = "cell"` searches each successor's best
+//! plan among the alphas best at the points of its cell only, not the whole set.
 
 use std::sync::{Arc, OnceLock};
 
@@ -115,6 +116,26 @@ impl Frame {
     }
 }
 
+/// Which alpha vectors a backup searches for each successor belief (the offset frame).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backup {
+    /// The whole set: Perseus's backup, its cost the set's size per successor and outcome.
+    #[default]
+    Full,
+    /// The alphas best at the belief points whose robot stands at the successor's cell
+    /// (the whole set where no point stands there): a plan of the set still, so the
+    /// values stay those of plans the robot can follow, at the cost of the points per cell
+    /// instead of the set's size.
+    Cell,
+}
+
+impl Backup {
+    fn is_full(&self) -> bool {
+        *self == Self::Full
+    }
+}
+
 /// Parameters of [`Perseus`] (`kind = "perseus"`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -139,6 +160,10 @@ pub struct PerseusParams {
     /// The sets' frame, `"cell"` or `"offset"`; default `"cell"`.
     #[serde(skip_serializing_if = "Frame::is_cell")]
     pub frame: Frame,
+    /// The alphas a backup searches, `"full"` or `"cell"` (offset frame only); default
+    /// `"full"`.
+    #[serde(skip_serializing_if = "Backup::is_full")]
+    pub backup: Backup,
     /// Seed of the simulated searches and of Perseus' draws; default `0`.
     pub seed: u64,
     /// Relative tolerance under which two candidates' values tie (the crate's tie rule);
@@ -156,6 +181,7 @@ impl Default for PerseusParams {
             exploration: 0.1,
             first_measurement: FirstMeasurement::Any,
             frame: Frame::Cell,
+            backup: Backup::Full,
             seed: 0,
             tie_tolerance: DEFAULT_TIE_TOLERANCE,
         }
@@ -190,6 +216,13 @@ impl PerseusParams {
                 "exploration",
                 self.exploration,
                 "must be in [0, 1]",
+            ));
+        }
+        if self.backup == Backup::Cell && self.frame != Frame::Offset {
+            return Err(ParamError::new(
+                "backup",
+                "\"cell\"",
+                "needs frame = \"offset\" (the cell frame's sets are one per cell already)",
             ));
         }
         let tie_tolerance = check_tie_tolerance(self.tie_tolerance)?;

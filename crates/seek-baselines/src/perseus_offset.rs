@@ -37,6 +37,16 @@
 //! lowered by it, until every point has improved or kept its value. The draws come from one
 //! ChaCha8 stream per round and stage; the points' values are computed in parallel chunks
 //! and gathered in point order, so the sets are the same on every thread count.
+//!
+//! Such a stage costs the set's size squared times the cells: every backup searches the
+//! whole set for each successor and outcome, and lowers every point's value. With
+//! `backup = "cell"` a backup searches, for a successor `x'`, only the alphas that were
+//! best at the belief points whose robot stands at `x'` (the whole set where none does),
+//! and lowers only the values of the points still to improve (a point that has improved
+//! keeps that value for the stage: an upper bound of its value under the stage's set). A
+//! point whose backup is worse keeps the alpha its value came from. Every alpha is still
+//! the cost of a plan, so the values stay upper bounds that only fall; the backups are
+//! those of a smaller search, not Perseus's.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -45,7 +55,7 @@ use seek_bayes::ObservationModel;
 use seek_core::{Cell, Grid, Motion};
 
 use crate::PerseusParams;
-use crate::perseus::in_parallel;
+use crate::perseus::{Backup, in_parallel};
 
 /// Relative tolerance of the check that the field's likelihood depends on the offset only.
 const INVARIANCE_TOLERANCE: f64 = 1e-12;
@@ -199,6 +209,19 @@ impl OffsetSets {
         best
     }
 
+    /// The index and value of the best of the alphas `list` (increasing indices) for the
+    /// weights `w` at robot `x` (the lowest index among equals).
+    fn best_among(&self, w: &[f64], x: Cell, list: &[usize]) -> (usize, f64) {
+        let mut best = (list[0], f64::INFINITY);
+        for &i in list {
+            let v = self.dot_at(w, &self.alphas[i * self.len..(i + 1) * self.len], x);
+            if v < best.1 {
+                best = (i, v);
+            }
+        }
+        best
+    }
+
     /// `V(x, b)`.
     pub(crate) fn value_at(&self, x: Cell, b: &[f64]) -> f64 {
         self.argmin(b, x).1
@@ -253,8 +276,15 @@ impl OffsetSets {
     }
 
     /// The alpha of the best legal step from `x` at `b` and the best next plan for each
-    /// outcome (module docs).
-    fn backup(&self, x: Cell, b: &[f64], motion: Motion) -> Vec<f64> {
+    /// outcome (module docs), the plans searched among `candidates[next]` for a successor
+    /// `next` where given and not empty, else in the whole set.
+    fn backup(
+        &self,
+        x: Cell,
+        b: &[f64],
+        motion: Motion,
+        candidates: Option<&[Vec<usize>]>,
+    ) -> Vec<f64> {
         // Every successor's and outcome's weights, then their best alphas in one parallel
         // pass over the set.
         let successors: Vec<Cell> = motion.successors(self.grid, x).map(|(_, c)| c).collect();
@@ -262,7 +292,16 @@ impl OffsetSets {
         for &next in &successors {
             self.push_weights(next, b, &mut queries);
         }
-        let found = self.argmins(&queries);
+        let found = match candidates {
+            None => self.argmins(&queries),
+            Some(lists) => queries
+                .iter()
+                .map(|(next, w)| match lists[self.grid.index(*next)].as_slice() {
+                    [] => self.argmin(w, *next),
+                    list => self.best_among(w, *next, list),
+                })
+                .collect(),
+        };
         let mut best: Option<(f64, Cell, Vec<usize>)> = None;
         for (k, &next) in successors.iter().enumerate() {
             let mine = &found[k * self.outcomes..(k + 1) * self.outcomes];
@@ -317,11 +356,14 @@ impl OffsetSets {
         firsts: &[usize],
         stage_values: &mut Vec<f64>,
     ) -> usize {
-        let mut values = self.values(points, &self.alphas);
+        let restrict = params.backup == Backup::Cell;
+        // Each point's best alpha of the set, its index and value.
+        let mut bests = self.bests(points, &self.alphas);
+        let mut values: Vec<f64> = bests.iter().map(|&(_, v)| v).collect();
         // The initial plans stay in every stage's set, so that no belief is valued worse
         // than they value it (module docs).
         let initial = self.alphas[..self.initial * self.len].to_vec();
-        let initial_values = self.values(points, &initial);
+        let initial_bests = self.bests(points, &initial);
         let mut run = 0;
         let mut calm = 0;
         for stage in 0..params.stages {
@@ -329,34 +371,61 @@ impl OffsetSets {
             rng.set_stream((1 << 63) | ((round as u64) << 32) | stage as u64);
             // Perseus's stage over the backed-up alphas, as without the initial plans;
             // they join the set, and the points' values, at the stage's end.
+            // With `backup = "cell"`, the alphas best at some point of each robot cell.
+            let candidates = restrict.then(|| self.candidates(points, &bests));
             let mut set = initial.clone();
-            let mut new_values = vec![f64::INFINITY; points.len()];
+            let mut new_bests = vec![(0, f64::INFINITY); points.len()];
             let mut todo: Vec<usize> = (0..points.len()).collect();
             while !todo.is_empty() {
                 let k = todo[rng.random_range(0..todo.len())];
                 let (x, b) = &points[k];
                 let x = self.grid.cell(*x);
-                let mut alpha = self.backup(x, b, motion);
+                let mut alpha = self.backup(x, b, motion, candidates.as_deref());
+                let at;
                 if self.dot_at(b, &alpha, x) > values[k] {
                     // The backup is worse here than the last stage's best: keep that one
-                    // (an initial plan is in the set already).
-                    let (i, _) = self.argmin(b, x);
+                    // (an initial plan is in the set already). With `backup = "cell"` the
+                    // point's value is that of the alpha it names, which is kept.
+                    let i = if restrict {
+                        bests[k].0
+                    } else {
+                        self.argmin(b, x).0
+                    };
                     alpha = self.alphas[i * self.len..(i + 1) * self.len].to_vec();
                     if i >= self.initial {
+                        at = set.len() / self.len;
                         set.extend_from_slice(&alpha);
+                    } else {
+                        at = i;
                     }
                 } else {
+                    at = set.len() / self.len;
                     set.extend_from_slice(&alpha);
                 }
-                let by_alpha = self.values(points, &alpha);
-                for (v, a) in new_values.iter_mut().zip(by_alpha) {
-                    *v = v.min(a);
+                if restrict {
+                    // Only the points still to improve: the others keep the first value
+                    // that improved on their last stage's.
+                    for (&j, a) in todo.iter().zip(self.values_of(points, &todo, &alpha)) {
+                        if a < new_bests[j].1 {
+                            new_bests[j] = (at, a);
+                        }
+                    }
+                } else {
+                    let by_alpha = self.values(points, &alpha);
+                    for (best, a) in new_bests.iter_mut().zip(by_alpha) {
+                        if a < best.1 {
+                            *best = (at, a);
+                        }
+                    }
                 }
-                todo.retain(|&j| new_values[j] > values[j]);
+                todo.retain(|&j| new_bests[j].1 > values[j]);
             }
-            for (v, i) in new_values.iter_mut().zip(&initial_values) {
-                *v = v.min(*i);
+            for (best, initial) in new_bests.iter_mut().zip(&initial_bests) {
+                if initial.1 < best.1 {
+                    *best = *initial;
+                }
             }
+            let new_values: Vec<f64> = new_bests.iter().map(|&(_, v)| v).collect();
             let fall = values
                 .iter()
                 .zip(&new_values)
@@ -364,6 +433,7 @@ impl OffsetSets {
                 .fold(0.0, f64::max);
             self.alphas = set;
             values = new_values;
+            bests = new_bests;
             run += 1;
             stage_values
                 .push(firsts.iter().map(|&i| values[i]).sum::<f64>() / firsts.len().max(1) as f64);
@@ -399,6 +469,60 @@ impl OffsetSets {
                     )
             })
             .collect()
+    }
+
+    /// For each robot cell, the indices (increasing, each once) of the alphas `bests` names
+    /// as best at the points whose robot stands there.
+    fn candidates(&self, points: &[(usize, Vec<f64>)], bests: &[(usize, f64)]) -> Vec<Vec<usize>> {
+        let mut lists = vec![Vec::new(); self.grid.len()];
+        for ((x, _), &(i, _)) in points.iter().zip(bests) {
+            lists[*x].push(i);
+        }
+        for list in &mut lists {
+            list.sort_unstable();
+            list.dedup();
+        }
+        lists
+    }
+
+    /// Every point's best of the alphas `set` (concatenated): its index in `set` (the
+    /// lowest among equals) and value, the points split in one chunk per core and gathered
+    /// in point order.
+    fn bests(&self, points: &[(usize, Vec<f64>)], set: &[f64]) -> Vec<(usize, f64)> {
+        let chunk = points.len().div_ceil(cores()).max(1);
+        let parts = in_parallel(points.len().div_ceil(chunk), |c| {
+            points[c * chunk..((c + 1) * chunk).min(points.len())]
+                .iter()
+                .map(|(x, b)| {
+                    let x = self.grid.cell(*x);
+                    let mut best = (0, f64::INFINITY);
+                    for (i, a) in set.chunks_exact(self.len).enumerate() {
+                        let v = self.dot_at(b, a, x);
+                        if v < best.1 {
+                            best = (i, v);
+                        }
+                    }
+                    best
+                })
+                .collect::<Vec<(usize, f64)>>()
+        });
+        parts.concat()
+    }
+
+    /// The value of `alpha` at each of the points `which`, in their order, split in one
+    /// chunk per core.
+    fn values_of(&self, points: &[(usize, Vec<f64>)], which: &[usize], alpha: &[f64]) -> Vec<f64> {
+        let chunk = which.len().div_ceil(cores()).max(1);
+        let parts = in_parallel(which.len().div_ceil(chunk), |c| {
+            which[c * chunk..((c + 1) * chunk).min(which.len())]
+                .iter()
+                .map(|&j| {
+                    let (x, b) = &points[j];
+                    self.dot_at(b, alpha, self.grid.cell(*x))
+                })
+                .collect::<Vec<f64>>()
+        });
+        parts.concat()
     }
 
     /// Every point's value under the best of the alphas `set` (concatenated), the points

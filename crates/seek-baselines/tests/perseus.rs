@@ -6,7 +6,8 @@ use std::sync::Arc;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use seek_baselines::{
-    FirstMeasurement, PerseusFrame, PerseusParams, SpaceAwareInfotaxisParams, TreeSearchParams,
+    FirstMeasurement, PerseusBackup, PerseusFrame, PerseusParams, SpaceAwareInfotaxisParams,
+    TreeSearchParams,
 };
 use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
@@ -265,6 +266,22 @@ fn bad_parameters_name_the_key_and_the_value() {
         err.contains("world") && err.contains("cell") && err.contains("offset"),
         "{err}"
     );
+    let err = toml::from_str::<PerseusParams>("backup = \"some\"")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("some") && err.contains("full") && err.contains("cell"),
+        "{err}"
+    );
+    // The restricted backup is the offset frame's: the cell frame refuses it by name.
+    let p: PerseusParams = toml::from_str("backup = \"cell\"").unwrap();
+    let err = p.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("backup") && err.contains("cell") && err.contains("frame = \"offset\""),
+        "{err}"
+    );
+    let p: PerseusParams = toml::from_str("backup = \"cell\"\nframe = \"offset\"").unwrap();
+    assert_eq!(p.clone().validate().map(|_| ()), Ok(()));
 }
 
 fn offset(episodes: usize) -> PerseusParams {
@@ -399,4 +416,51 @@ fn space_aware_infotaxis_is_above_the_optimum_that_the_tree_search_reaches() {
         sai_gap > 0.05,
         "space-aware infotaxis within {sai_gap} of the optimum"
     );
+}
+
+fn offset_cell(episodes: usize) -> PerseusParams {
+    PerseusParams {
+        backup: PerseusBackup::Cell,
+        ..offset(episodes)
+    }
+}
+
+#[test]
+fn the_restricted_backup_reaches_the_brute_force_optimum_on_a_small_grid() {
+    // Each backup searches only the alphas best at the points of the successor's cell,
+    // plans of the set all the same: on 3 x 2 with the points of 400 searches the start's
+    // value is still the optimum, and never below it.
+    for z0 in 0..2 {
+        let (value, exact) = solved_and_optimal(&offset_cell(400), z0);
+        assert!(
+            (value - exact).abs() <= 1e-9,
+            "z0 = {z0}: {value} against the optimum {exact}"
+        );
+    }
+    // The companion: one stage of backups leaves it above (one search's points, the
+    // other solves' companion, happen to reach the optimum here).
+    let one_stage = PerseusParams {
+        stages: 1,
+        ..offset_cell(400)
+    };
+    let (value, exact) = solved_and_optimal(&one_stage, 1);
+    assert!(value > exact + 1e-3, "{value} vs the optimum {exact}");
+}
+
+#[test]
+fn the_restricted_backup_is_the_same_in_every_solve_and_only_falls() {
+    let one_round = PerseusParams {
+        rounds: 1,
+        stages: 20,
+        ..offset_cell(50)
+    };
+    let values = solved_twice_alike(&one_round).3;
+    assert!(values.len() > 2, "{values:?}");
+    assert!(values.windows(2).all(|w| w[1] <= w[0]), "{values:?}");
+    // Not the whole set's backup under another name: its stages differ.
+    let full = PerseusParams {
+        backup: PerseusBackup::Full,
+        ..one_round.clone()
+    };
+    assert_ne!(solved_twice_alike(&full).3, values);
 }
