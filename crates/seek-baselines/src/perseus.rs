@@ -124,9 +124,9 @@ pub enum Backup {
     #[default]
     Full,
     /// The alphas best at the belief points whose robot stands at the successor's cell
-    /// (the whole set where no point stands there): a plan of the set still, so the
-    /// values stay those of plans the robot can follow, at the cost of the points per cell
-    /// instead of the set's size.
+    /// (the whole set where no point stands there): a plan of the set still, so every
+    /// value stays the cost of a plan, at the cost of the points per cell instead of the
+    /// set's size.
     Cell,
 }
 
