@@ -411,8 +411,8 @@ impl OffsetSets {
                         }
                     }
                 } else {
-                    let by_alpha = self.values(points, &alpha);
-                    for (best, a) in new_bests.iter_mut().zip(by_alpha) {
+                    let by_alpha = self.bests(points, &alpha);
+                    for (best, (_, a)) in new_bests.iter_mut().zip(by_alpha) {
                         if a < best.1 {
                             *best = (at, a);
                         }
@@ -519,24 +519,6 @@ impl OffsetSets {
                 .map(|&j| {
                     let (x, b) = &points[j];
                     self.dot_at(b, alpha, self.grid.cell(*x))
-                })
-                .collect::<Vec<f64>>()
-        });
-        parts.concat()
-    }
-
-    /// Every point's value under the best of the alphas `set` (concatenated), the points
-    /// split in one chunk per core and gathered in point order.
-    fn values(&self, points: &[(usize, Vec<f64>)], set: &[f64]) -> Vec<f64> {
-        let chunk = points.len().div_ceil(cores()).max(1);
-        let parts = in_parallel(points.len().div_ceil(chunk), |c| {
-            points[c * chunk..((c + 1) * chunk).min(points.len())]
-                .iter()
-                .map(|(x, b)| {
-                    let x = self.grid.cell(*x);
-                    set.chunks_exact(self.len)
-                        .map(|a| self.dot_at(b, a, x))
-                        .fold(f64::INFINITY, f64::min)
                 })
                 .collect::<Vec<f64>>()
         });
