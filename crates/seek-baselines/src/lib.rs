@@ -91,6 +91,7 @@ mod infotaxis;
 mod lookahead;
 mod perseus;
 mod perseus_offset;
+mod perseus_params;
 mod perseus_points;
 mod random_walk;
 mod space_aware;

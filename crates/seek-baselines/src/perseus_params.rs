@@ -1,0 +1,157 @@
+//! The parameters of [`Perseus`](crate::Perseus) (`kind = "perseus"`) and their checks.
+
+use serde::{Deserialize, Serialize};
+
+use seek_core::ParamError;
+
+use crate::Perseus;
+use crate::choice::{DEFAULT_TIE_TOLERANCE, check_tie_tolerance};
+
+/// How the first measurement of a simulated search is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FirstMeasurement {
+    /// From the predictive of the prior.
+    #[default]
+    Any,
+    /// From the predictive conditioned on a hit (`z >= 1`), as the isotropic benchmark's
+    /// `initial_measurement = "positive"`.
+    Positive,
+}
+
+/// Which alpha vectors the solve keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Frame {
+    /// A set per robot cell over the source cells: exact at the walls, each set learning
+    /// from the points at its cell only.
+    #[default]
+    Cell,
+    /// One set over the source's offset from the robot, shared by every cell (Heinonen et
+    /// al. 2023): every point teaches it, plans valued as if the grid had no walls. Needs a
+    /// likelihood that depends on the offset only.
+    Offset,
+}
+
+impl Frame {
+    pub(crate) fn is_cell(&self) -> bool {
+        *self == Self::Cell
+    }
+}
+
+/// Which alpha vectors a backup searches for each successor belief (the offset frame).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backup {
+    /// The whole set: Perseus's backup, its cost the set's size per successor and outcome.
+    #[default]
+    Full,
+    /// The alphas best at the belief points whose robot stands at the successor's cell
+    /// (the whole set where no point stands there): a plan of the set still, so every
+    /// value stays the cost of a plan, at the cost of the points per cell instead of the
+    /// set's size.
+    Cell,
+}
+
+impl Backup {
+    fn is_full(&self) -> bool {
+        *self == Self::Full
+    }
+}
+
+/// Parameters of [`Perseus`] (`kind = "perseus"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PerseusParams {
+    /// Searches simulated to collect belief points in each round, `1..=100000`; default
+    /// `1000`.
+    pub episodes: usize,
+    /// Rounds of collecting points and solving, `1..=20`; default `2`. The first round's
+    /// searches are guided by space-aware infotaxis, every later round's by the solution so
+    /// far (belief expansion, as in point-based value iteration generally), so that the
+    /// points come to hold the beliefs the policy itself meets.
+    pub rounds: usize,
+    /// Steps of one simulated search at most, `1..=100000`; default `200`.
+    pub max_steps: usize,
+    /// Value-iteration stages at most in each round, `1..=100000`; default `150`.
+    pub stages: usize,
+    /// The chance of a uniformly drawn step in the simulated searches, `[0, 1]`; default
+    /// `0.1`.
+    pub exploration: f64,
+    /// How the simulated searches' first measurement is drawn; default `"any"`.
+    pub first_measurement: FirstMeasurement,
+    /// The sets' frame, `"cell"` or `"offset"`; default `"cell"`.
+    #[serde(skip_serializing_if = "Frame::is_cell")]
+    pub frame: Frame,
+    /// The alphas a backup searches, `"full"` or `"cell"` (offset frame only); default
+    /// `"full"`.
+    #[serde(skip_serializing_if = "Backup::is_full")]
+    pub backup: Backup,
+    /// Seed of the simulated searches and of Perseus' draws; default `0`.
+    pub seed: u64,
+    /// Relative tolerance under which two candidates' values tie (the crate's tie rule);
+    /// default `1e-12`, at most `1e-3`.
+    pub tie_tolerance: f64,
+}
+
+impl Default for PerseusParams {
+    fn default() -> Self {
+        Self {
+            episodes: 1000,
+            rounds: 2,
+            max_steps: 200,
+            stages: 150,
+            exploration: 0.1,
+            first_measurement: FirstMeasurement::Any,
+            frame: Frame::Cell,
+            backup: Backup::Full,
+            seed: 0,
+            tie_tolerance: DEFAULT_TIE_TOLERANCE,
+        }
+    }
+}
+
+fn in_range(name: &'static str, value: usize, lo: usize, hi: usize) -> Result<usize, ParamError> {
+    if (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(ParamError::new(
+            name,
+            value,
+            format!("must be in [{lo}, {hi}]"),
+        ))
+    }
+}
+
+impl PerseusParams {
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// A count out of its range, `exploration` outside `[0, 1]` or a tie tolerance outside
+    /// `[0, 1e-3]`; the error names the key and the value.
+    pub fn validate(self) -> Result<Perseus, ParamError> {
+        in_range("episodes", self.episodes, 1, 100_000)?;
+        in_range("rounds", self.rounds, 1, 20)?;
+        in_range("max_steps", self.max_steps, 1, 100_000)?;
+        in_range("stages", self.stages, 1, 100_000)?;
+        if !(0.0..=1.0).contains(&self.exploration) {
+            return Err(ParamError::new(
+                "exploration",
+                self.exploration,
+                "must be in [0, 1]",
+            ));
+        }
+        if self.backup == Backup::Cell && self.frame != Frame::Offset {
+            return Err(ParamError::new(
+                "backup",
+                "\"cell\"",
+                "needs frame = \"offset\" (the cell frame's sets are one per cell already)",
+            ));
+        }
+        let tie_tolerance = check_tie_tolerance(self.tie_tolerance)?;
+        Ok(Perseus::with_params(Self {
+            tie_tolerance,
+            ..self
+        }))
+    }
+}
