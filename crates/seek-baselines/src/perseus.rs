@@ -51,7 +51,9 @@
 //! points, backups and policy, every point teaching the one set, plans valued as if the
 //! grid had no walls; for a likelihood that depends on the offset only (checked), grids up
 //! to [`MAX_OFFSET_CELLS`] cells. There `backup = "cell"` searches each successor's best
-//! plan among the alphas best at the points of its cell only, not the whole set.
+//! plan among the alphas best at the points of its cell only, not the whole set, and
+//! `decision = "cell"` searches a decision's the same way, among the alphas best at the
+//! last stage's points of each successor's cell.
 
 use std::sync::{Arc, OnceLock};
 
@@ -207,7 +209,7 @@ impl Solution {
             let guide = if round == 0 {
                 Guide::Infotaxis(SpaceAwareInfotaxis::default())
             } else {
-                Guide::Solution(&solution, params.tie_tolerance)
+                Guide::Solution(&solution, params.tie_tolerance, params.decision)
             };
             collect_beliefs(params, state, round, &guide, &mut beliefs, &mut firsts)
                 .map_err(|e| e.to_string())?;
@@ -286,6 +288,7 @@ impl Solution {
         &self,
         state: &SearchState<'_>,
         tie_tolerance: f64,
+        decision: Backup,
     ) -> seek_policy::Result<Plan> {
         let b = normalised(state.posterior);
         let grid = state.model.grid();
@@ -294,7 +297,7 @@ impl Solution {
             Ok(cells
                 .iter()
                 .map(|&c| match &self.offset {
-                    Some(sets) => sets.step_value(c, &b),
+                    Some(sets) => sets.step_value(c, &b, decision),
                     None => self.step_value(grid.index(c), &b, &mut w),
                 })
                 .collect())
@@ -575,6 +578,6 @@ fn sweep_alpha(grid: Grid, motion: Motion, from: Cell) -> Result<Vec<f64>, Strin
 impl Policy for Perseus {
     fn plan(&self, state: &SearchState<'_>, _rng: &mut dyn Rng) -> seek_policy::Result<Plan> {
         self.solution(state)?
-            .decide(state, self.params.tie_tolerance)
+            .decide(state, self.params.tie_tolerance, self.params.decision)
     }
 }

@@ -47,6 +47,12 @@
 //! point whose backup is worse keeps the alpha its value came from. Every alpha is still
 //! the cost of a plan, so the values stay upper bounds that only fall; the backups are
 //! those of a smaller search, not Perseus's.
+//!
+//! A decision searches the whole set for each successor and outcome too, its cost the
+//! set's size. With `decision = "cell"` it searches, for a successor `x'`, the alphas best
+//! at the last stage's points whose robot stands at `x'` (the whole set where none does):
+//! the points per cell instead of the set's size, and, where a successor's belief is one of
+//! the points there, the plan the whole set would pick.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -86,6 +92,9 @@ pub(crate) struct OffsetSets {
     outside: f64,
     /// The initial plans, the set's first alphas in every stage.
     initial: usize,
+    /// For each robot cell, the alphas best at the last stage's points there (increasing
+    /// indices): what a decision with `decision = "cell"` searches.
+    by_cell: Vec<Vec<usize>>,
 }
 
 impl OffsetSets {
@@ -127,6 +136,7 @@ impl OffsetSets {
             alphas: Vec::new(),
             outside: 0.0,
             initial: 0,
+            by_cell: vec![Vec::new(); grid.len()],
         };
         // Every robot cell's likelihood must be the table's, shifted.
         for at in grid.cells() {
@@ -264,15 +274,25 @@ impl OffsetSets {
             .collect()
     }
 
-    /// `Q(x')`: one step to `next`, then the best plan for each outcome, at the belief `b`.
-    pub(crate) fn step_value(&self, next: Cell, b: &[f64]) -> f64 {
+    /// `Q(x')`: one step to `next`, then the best plan for each outcome, at the belief `b`,
+    /// the plans searched in the whole set, or with `decision = "cell"` among the alphas
+    /// best at the last stage's points of `next`'s cell (the whole set where none stands).
+    pub(crate) fn step_value(&self, next: Cell, b: &[f64], decision: Backup) -> f64 {
         let mut queries = Vec::with_capacity(self.outcomes);
         self.push_weights(next, b, &mut queries);
-        let mut q = 1.0;
-        for (_, v) in self.best_of(&queries, 0..self.alpha_count()) {
-            q += v;
-        }
-        q
+        let list = match decision {
+            Backup::Full => &[][..],
+            Backup::Cell => self.by_cell[self.grid.index(next)].as_slice(),
+        };
+        let found = match list {
+            [] => self.best_of(&queries, 0..self.alpha_count()),
+            list => queries
+                .iter()
+                .map(|(x, w)| self.best_among(w, *x, list))
+                .collect(),
+        };
+        // Summed from 1 in outcome order, as before `decision` existed.
+        found.iter().fold(1.0, |q, (_, v)| q + v)
     }
 
     /// The alpha of the best legal step from `x` at `b` and the best next plan for each
@@ -434,6 +454,7 @@ impl OffsetSets {
             self.alphas = set;
             values = new_values;
             bests = new_bests;
+            self.by_cell = self.candidates(points, &bests);
             run += 1;
             stage_values
                 .push(firsts.iter().map(|&i| values[i]).sum::<f64>() / firsts.len().max(1) as f64);

@@ -39,7 +39,8 @@ impl Frame {
     }
 }
 
-/// Which alpha vectors a backup searches for each successor belief (the offset frame).
+/// Which alpha vectors a backup (`backup`) or a decision (`decision`) searches for each
+/// successor belief (the offset frame).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Backup {
@@ -87,6 +88,11 @@ pub struct PerseusParams {
     /// `"full"`.
     #[serde(skip_serializing_if = "Backup::is_full")]
     pub backup: Backup,
+    /// The alphas a decision searches for each successor, `"full"` or `"cell"` (the
+    /// alphas best at the last stage's points of the successor's cell, as `backup =
+    /// "cell"` searches them; offset frame only); default `"full"`.
+    #[serde(skip_serializing_if = "Backup::is_full")]
+    pub decision: Backup,
     /// Seed of the simulated searches and of Perseus' draws; default `0`.
     pub seed: u64,
     /// Relative tolerance under which two candidates' values tie (the crate's tie rule);
@@ -105,6 +111,7 @@ impl Default for PerseusParams {
             first_measurement: FirstMeasurement::Any,
             frame: Frame::Cell,
             backup: Backup::Full,
+            decision: Backup::Full,
             seed: 0,
             tie_tolerance: DEFAULT_TIE_TOLERANCE,
         }
@@ -127,8 +134,9 @@ impl PerseusParams {
     /// Checks the parameters.
     ///
     /// # Errors
-    /// A count out of its range, `exploration` outside `[0, 1]` or a tie tolerance outside
-    /// `[0, 1e-3]`; the error names the key and the value.
+    /// A count out of its range, `exploration` outside `[0, 1]`, a tie tolerance outside
+    /// `[0, 1e-3]`, or `backup` or `decision` `"cell"` outside the offset frame; the error
+    /// names the key and the value.
     pub fn validate(self) -> Result<Perseus, ParamError> {
         in_range("episodes", self.episodes, 1, 100_000)?;
         in_range("rounds", self.rounds, 1, 20)?;
@@ -146,6 +154,13 @@ impl PerseusParams {
                 "backup",
                 "\"cell\"",
                 "needs frame = \"offset\" (the cell frame's sets are one per cell already)",
+            ));
+        }
+        if self.decision == Backup::Cell && self.frame != Frame::Offset {
+            return Err(ParamError::new(
+                "decision",
+                "\"cell\"",
+                "needs frame = \"offset\" (the cell frame's decisions search their cell's set only already)",
             ));
         }
         let tie_tolerance = check_tie_tolerance(self.tie_tolerance)?;

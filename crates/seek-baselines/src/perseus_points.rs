@@ -9,7 +9,7 @@ use seek_core::{Cell, VisitCounts};
 use seek_policy::{Policy, SearchState};
 
 use crate::SpaceAwareInfotaxis;
-use crate::perseus::{FirstMeasurement, PerseusParams, Solution};
+use crate::perseus::{Backup, FirstMeasurement, PerseusParams, Solution};
 
 /// The belief points of the simulated searches (the `perseus` module's docs): `(robot cell index, belief)`,
 /// and the indices of each search's first point.
@@ -48,7 +48,9 @@ pub(crate) fn collect_beliefs(
             } else {
                 match guide {
                     Guide::Infotaxis(policy) => policy.plan(&here, &mut rng)?.steps[0],
-                    Guide::Solution(solution, tie) => solution.decide(&here, *tie)?.steps[0],
+                    Guide::Solution(solution, tie, decision) => {
+                        solution.decide(&here, *tie, *decision)?.steps[0]
+                    }
                 }
             };
             let p_end = state.detection * belief.prob(next);
@@ -69,8 +71,8 @@ pub(crate) fn collect_beliefs(
 pub(crate) enum Guide<'a> {
     /// The first round's: space-aware infotaxis.
     Infotaxis(SpaceAwareInfotaxis),
-    /// Later rounds': the solution so far, with its tie tolerance.
-    Solution(&'a Solution, f64),
+    /// Later rounds': the solution so far, with its tie tolerance and decision rule.
+    Solution(&'a Solution, f64, Backup),
 }
 
 /// An outcome `>= from` drawn from `p` renormalised to those outcomes.

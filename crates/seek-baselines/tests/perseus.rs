@@ -266,22 +266,26 @@ fn bad_parameters_name_the_key_and_the_value() {
         err.contains("world") && err.contains("cell") && err.contains("offset"),
         "{err}"
     );
-    let err = toml::from_str::<PerseusParams>("backup = \"some\"")
-        .unwrap_err()
-        .to_string();
-    assert!(
-        err.contains("some") && err.contains("full") && err.contains("cell"),
-        "{err}"
-    );
-    // The restricted backup is the offset frame's: the cell frame refuses it by name.
-    let p: PerseusParams = toml::from_str("backup = \"cell\"").unwrap();
-    let err = p.validate().unwrap_err().to_string();
-    assert!(
-        err.contains("backup") && err.contains("cell") && err.contains("frame = \"offset\""),
-        "{err}"
-    );
-    let p: PerseusParams = toml::from_str("backup = \"cell\"\nframe = \"offset\"").unwrap();
-    assert_eq!(p.clone().validate().map(|_| ()), Ok(()));
+    // The restricted backup and decisions are the offset frame's: the cell frame refuses
+    // them by name, and an unknown value is refused with the choices.
+    for key in ["backup", "decision"] {
+        let err = toml::from_str::<PerseusParams>(&format!("{key} = \"some\""))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("some") && err.contains("full") && err.contains("cell"),
+            "{key}: {err}"
+        );
+        let p: PerseusParams = toml::from_str(&format!("{key} = \"cell\"")).unwrap();
+        let err = p.validate().unwrap_err().to_string();
+        assert!(
+            err.contains(key) && err.contains("cell") && err.contains("frame = \"offset\""),
+            "{key}: {err}"
+        );
+        let p: PerseusParams =
+            toml::from_str(&format!("{key} = \"cell\"\nframe = \"offset\"")).unwrap();
+        assert_eq!(p.clone().validate().map(|_| ()), Ok(()), "{key}");
+    }
 }
 
 fn offset(episodes: usize) -> PerseusParams {
@@ -463,4 +467,38 @@ fn the_restricted_backup_is_the_same_in_every_solve_and_only_falls() {
         ..one_round.clone()
     };
     assert_ne!(solved_twice_alike(&full).3, values);
+}
+
+#[test]
+fn restricted_decisions_follow_the_optimal_policy_on_a_small_grid() {
+    // A decision that searches each successor's plans among the alphas best at the last
+    // stage's points of its cell: on 3 x 2 with the points of 400 searches, following the
+    // decisions through every outcome costs the optimum's expected steps.
+    let m = model(3, 2, 2);
+    let visits = VisitCounts::new(m.grid());
+    let restricted = |stages| {
+        PerseusParams {
+            decision: PerseusBackup::Cell,
+            stages,
+            ..offset_cell(400)
+        }
+        .validate()
+        .unwrap()
+    };
+    let (solved, one_stage) = (restricted(200), restricted(1));
+    let mut companion_gap: f64 = 0.0;
+    for z0 in 0..2 {
+        let (pi, at) = start(&m, z0);
+        let exact = optimum(&m, &pi, at, 9);
+        let by_solved = expected_steps(&solved, &m, (&pi, at, &visits), 0, 9);
+        assert!(
+            (by_solved - exact).abs() <= 1e-9,
+            "z0 = {z0}: {by_solved} against the optimum {exact}"
+        );
+        // The companion: after one stage of backups the decisions cost more.
+        let by_one = expected_steps(&one_stage, &m, (&pi, at, &visits), 0, 9);
+        assert!(by_one >= exact - 1e-9, "z0 = {z0}: {by_one} below {exact}");
+        companion_gap = companion_gap.max(by_one - exact);
+    }
+    assert!(companion_gap > 1e-3, "one stage within {companion_gap}");
 }
