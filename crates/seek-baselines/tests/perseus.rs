@@ -288,6 +288,38 @@ fn bad_parameters_name_the_key_and_the_value() {
     }
 }
 
+/// After either first measurement, the start's value solved with `params` is the
+/// brute-force optimum of the 3 x 2 search, to `1e-9`.
+fn assert_optimal(params: &PerseusParams) {
+    for z0 in 0..2 {
+        let (value, exact) = solved_and_optimal(params, z0);
+        assert!(
+            (value - exact).abs() <= 1e-9,
+            "z0 = {z0}: {value} against the optimum {exact}"
+        );
+    }
+}
+
+/// After a first hit, the start's value solved with `params` is above the optimum.
+fn assert_above_the_optimum(params: &PerseusParams) {
+    let (value, exact) = solved_and_optimal(params, 1);
+    assert!(value > exact + 1e-3, "{value} vs the optimum {exact}");
+}
+
+/// The stage values of `params` with one round of 20 stages, solved twice alike, which
+/// only fall.
+fn one_round_falling(params: &PerseusParams) -> Vec<f64> {
+    let one_round = PerseusParams {
+        rounds: 1,
+        stages: 20,
+        ..params.clone()
+    };
+    let values = solved_twice_alike(&one_round).3;
+    assert!(values.len() > 2, "{values:?}");
+    assert!(values.windows(2).all(|w| w[1] <= w[0]), "{values:?}");
+    values
+}
+
 fn offset(episodes: usize) -> PerseusParams {
     PerseusParams {
         frame: PerseusFrame::Offset,
@@ -300,39 +332,24 @@ fn the_offset_frame_reaches_the_brute_force_optimum_on_a_small_grid() {
     // The shared set values plans as if the grid had no walls, which on 3 x 2 no plan
     // gains from (a step off the grid finds nothing and sees less): with the points of 400
     // searches its value of the start is the bounded search's optimum.
-    for z0 in 0..2 {
-        let (value, exact) = solved_and_optimal(&offset(400), z0);
-        assert!(
-            (value - exact).abs() <= 1e-9,
-            "z0 = {z0}: {value} against the optimum {exact}"
-        );
-    }
+    assert_optimal(&offset(400));
     // The companion: one search's points leave it above.
-    let one_search = PerseusParams {
+    assert_above_the_optimum(&PerseusParams {
         exploration: 0.0,
         ..offset(1)
-    };
-    let (value, exact) = solved_and_optimal(&one_search, 1);
-    assert!(value > exact + 1e-3, "{value} vs the optimum {exact}");
+    });
 }
 
 #[test]
 fn the_offset_frame_is_the_same_in_every_solve_and_only_falls() {
-    let one_round = PerseusParams {
-        rounds: 1,
-        stages: 20,
-        ..offset(50)
-    };
-    let values = solved_twice_alike(&one_round).3;
-    assert!(values.len() > 2, "{values:?}");
-    assert!(values.windows(2).all(|w| w[1] <= w[0]), "{values:?}");
+    let values = one_round_falling(&offset(50));
     // A different seed draws other points and other stages: the equality above is not
     // one of a solve that ignores its draws.
     let other = PerseusParams {
         seed: 1,
-        ..one_round
+        ..offset(50)
     };
-    assert_ne!(solved_twice_alike(&other).3, values);
+    assert_ne!(one_round_falling(&other), values);
 }
 
 /// A field whose rate grows with the robot's column: not a function of the offset.
@@ -434,39 +451,20 @@ fn the_restricted_backup_reaches_the_brute_force_optimum_on_a_small_grid() {
     // Each backup searches only the alphas best at the points of the successor's cell,
     // plans of the set all the same: on 3 x 2 with the points of 400 searches the start's
     // value is still the optimum, and never below it.
-    for z0 in 0..2 {
-        let (value, exact) = solved_and_optimal(&offset_cell(400), z0);
-        assert!(
-            (value - exact).abs() <= 1e-9,
-            "z0 = {z0}: {value} against the optimum {exact}"
-        );
-    }
+    assert_optimal(&offset_cell(400));
     // The companion: one stage of backups leaves it above (one search's points, the
     // other solves' companion, happen to reach the optimum here).
-    let one_stage = PerseusParams {
+    assert_above_the_optimum(&PerseusParams {
         stages: 1,
         ..offset_cell(400)
-    };
-    let (value, exact) = solved_and_optimal(&one_stage, 1);
-    assert!(value > exact + 1e-3, "{value} vs the optimum {exact}");
+    });
 }
 
 #[test]
 fn the_restricted_backup_is_the_same_in_every_solve_and_only_falls() {
-    let one_round = PerseusParams {
-        rounds: 1,
-        stages: 20,
-        ..offset_cell(50)
-    };
-    let values = solved_twice_alike(&one_round).3;
-    assert!(values.len() > 2, "{values:?}");
-    assert!(values.windows(2).all(|w| w[1] <= w[0]), "{values:?}");
+    let values = one_round_falling(&offset_cell(50));
     // Not the whole set's backup under another name: its stages differ.
-    let full = PerseusParams {
-        backup: PerseusBackup::Full,
-        ..one_round.clone()
-    };
-    assert_ne!(solved_twice_alike(&full).3, values);
+    assert_ne!(one_round_falling(&offset(50)), values);
 }
 
 #[test]
