@@ -454,7 +454,6 @@ impl OffsetSets {
             self.alphas = set;
             values = new_values;
             bests = new_bests;
-            self.by_cell = self.candidates(points, &bests);
             run += 1;
             stage_values
                 .push(firsts.iter().map(|&i| values[i]).sum::<f64>() / firsts.len().max(1) as f64);
@@ -467,6 +466,7 @@ impl OffsetSets {
                 calm = 0;
             }
         }
+        self.by_cell = self.candidates(points, &bests);
         run
     }
 
