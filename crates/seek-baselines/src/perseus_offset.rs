@@ -219,9 +219,13 @@ impl OffsetSets {
         best
     }
 
-    /// The index and value of the best of the alphas `list` (increasing indices) for the
-    /// weights `w` at robot `x` (the lowest index among equals).
+    /// The index and value of the best of the alphas `list` (increasing indices), or of
+    /// the whole set where `list` is empty, for the weights `w` at robot `x` (the lowest
+    /// index among equals).
     fn best_among(&self, w: &[f64], x: Cell, list: &[usize]) -> (usize, f64) {
+        if list.is_empty() {
+            return self.argmin(w, x);
+        }
         let mut best = (list[0], f64::INFINITY);
         for &i in list {
             let v = self.dot_at(w, &self.alphas[i * self.len..(i + 1) * self.len], x);
@@ -284,15 +288,10 @@ impl OffsetSets {
             Backup::Full => &[][..],
             Backup::Cell => self.by_cell[self.grid.index(next)].as_slice(),
         };
-        let found = match list {
-            [] => self.best_of(&queries, 0..self.alpha_count()),
-            list => queries
-                .iter()
-                .map(|(x, w)| self.best_among(w, *x, list))
-                .collect(),
-        };
         // Summed from 1 in outcome order, as before `decision` existed.
-        found.iter().fold(1.0, |q, (_, v)| q + v)
+        queries
+            .iter()
+            .fold(1.0, |q, (x, w)| q + self.best_among(w, *x, list).1)
     }
 
     /// The alpha of the best legal step from `x` at `b` and the best next plan for each
@@ -316,10 +315,7 @@ impl OffsetSets {
             None => self.argmins(&queries),
             Some(lists) => queries
                 .iter()
-                .map(|(next, w)| match lists[self.grid.index(*next)].as_slice() {
-                    [] => self.argmin(w, *next),
-                    list => self.best_among(w, *next, list),
-                })
+                .map(|(next, w)| self.best_among(w, *next, &lists[self.grid.index(*next)]))
                 .collect(),
         };
         let mut best: Option<(f64, Cell, Vec<usize>)> = None;
