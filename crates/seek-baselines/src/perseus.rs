@@ -64,6 +64,8 @@ use seek_bayes::ObservationModel;
 use seek_core::{Cell, Grid, Motion};
 use seek_policy::{Plan, Policy, SearchState};
 
+mod file;
+
 use crate::SpaceAwareInfotaxis;
 use crate::choice::best_step;
 use crate::perseus_offset::OffsetSets;
@@ -110,12 +112,32 @@ impl Perseus {
     pub fn solution(&self, state: &SearchState<'_>) -> seek_policy::Result<Arc<Solution>> {
         let solved = self
             .solution
-            .get_or_init(|| Solution::solve(&self.params, state).map(Arc::new));
+            .get_or_init(|| self.solve_or_read(state).map(Arc::new));
         let solution = solved
             .as_ref()
             .map_err(|e| seek_policy::Error::InvalidPlan(e.clone()))?;
         solution.check(state)?;
         Ok(Arc::clone(solution))
+    }
+}
+
+impl Perseus {
+    /// The solution of `solution = "path"` when the file exists, else a solve (written
+    /// there when the key is given). A solve that cannot be written is kept and used, and
+    /// the failure said on the standard error: a run does not lose it for want of a file.
+    fn solve_or_read(&self, state: &SearchState<'_>) -> Result<Solution, String> {
+        let params = &self.params;
+        let Some(path) = &params.solution else {
+            return Solution::solve(params, state);
+        };
+        if path.exists() {
+            return file::read(path, params, state);
+        }
+        let solution = Solution::solve(params, state)?;
+        if let Err(e) = file::write(&solution, path, params) {
+            eprintln!("{e}; the run goes on with the solve in memory");
+        }
+        Ok(solution)
     }
 }
 
@@ -146,6 +168,45 @@ pub struct Solution {
 
 impl Solution {
     fn solve(params: &PerseusParams, state: &SearchState<'_>) -> Result<Self, String> {
+        let mut solution = Self::unsolved(params, state)?;
+        let mut beliefs = Vec::new();
+        let mut firsts = Vec::new();
+        for round in 0..params.rounds {
+            let guide = if round == 0 {
+                Guide::Infotaxis(SpaceAwareInfotaxis::default())
+            } else {
+                Guide::Solution(&solution, params.tie_tolerance, params.decision)
+            };
+            collect_beliefs(params, state, round, &guide, &mut beliefs, &mut firsts)
+                .map_err(|e| e.to_string())?;
+            if let Some(sets) = solution.offset.as_mut() {
+                solution.stages += sets.solve_round(
+                    params,
+                    round,
+                    state.motion,
+                    &beliefs,
+                    &firsts,
+                    &mut solution.stage_values,
+                );
+            } else {
+                solution.solve_round(params, round, state.motion, &beliefs, &firsts);
+            }
+        }
+        solution.belief_points = beliefs.len();
+        let values: Vec<f64> = firsts
+            .iter()
+            .map(|&i| solution.value_at(beliefs[i].0, &beliefs[i].1))
+            .collect();
+        solution.start_value = values.iter().sum::<f64>() / values.len().max(1) as f64;
+        Ok(solution)
+    }
+
+    /// The solve's starting point for the scenario of `state`: its tables and the initial
+    /// sets, no stage run (what a solution file is checked against and filled into).
+    pub(crate) fn unsolved(
+        params: &PerseusParams,
+        state: &SearchState<'_>,
+    ) -> Result<Self, String> {
         let model = state.model;
         let grid = model.grid();
         let n = grid.len();
@@ -184,7 +245,7 @@ impl Solution {
                 }
             }
         }
-        let mut solution = Self {
+        Ok(Self {
             grid,
             start: state.robot,
             detection: state.detection,
@@ -202,37 +263,7 @@ impl Solution {
             stages: 0,
             start_value: 0.0,
             stage_values: Vec::new(),
-        };
-        let mut beliefs = Vec::new();
-        let mut firsts = Vec::new();
-        for round in 0..params.rounds {
-            let guide = if round == 0 {
-                Guide::Infotaxis(SpaceAwareInfotaxis::default())
-            } else {
-                Guide::Solution(&solution, params.tie_tolerance, params.decision)
-            };
-            collect_beliefs(params, state, round, &guide, &mut beliefs, &mut firsts)
-                .map_err(|e| e.to_string())?;
-            if let Some(sets) = solution.offset.as_mut() {
-                solution.stages += sets.solve_round(
-                    params,
-                    round,
-                    state.motion,
-                    &beliefs,
-                    &firsts,
-                    &mut solution.stage_values,
-                );
-            } else {
-                solution.solve_round(params, round, state.motion, &beliefs, &firsts);
-            }
-        }
-        solution.belief_points = beliefs.len();
-        let values: Vec<f64> = firsts
-            .iter()
-            .map(|&i| solution.value_at(beliefs[i].0, &beliefs[i].1))
-            .collect();
-        solution.start_value = values.iter().sum::<f64>() / values.len().max(1) as f64;
-        Ok(solution)
+        })
     }
 
     /// Perseus' stages on the points so far, until the values converge or `stages` ran.

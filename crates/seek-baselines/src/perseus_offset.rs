@@ -190,6 +190,59 @@ impl OffsetSets {
         self.alphas.len() / self.len
     }
 
+    /// The offset likelihoods, `L(z | d)` at `[z * len + index(d)]`.
+    pub(crate) fn likelihood(&self) -> &[f64] {
+        &self.likelihood
+    }
+
+    /// What a solution file keeps: the alphas, concatenated, and the decisions' per-cell
+    /// lists (the rest is rebuilt from the model).
+    pub(crate) fn kept(&self) -> (&[f64], &[Vec<usize>]) {
+        (&self.alphas, &self.by_cell)
+    }
+
+    /// The solved sets read back into these initial ones.
+    ///
+    /// # Errors
+    /// Alphas that are not whole vectors over the offsets or do not begin with these
+    /// initial plans, or per-cell lists not one per robot cell of increasing alpha indices.
+    pub(crate) fn restore(
+        &mut self,
+        alphas: Vec<f64>,
+        by_cell: Vec<Vec<usize>>,
+    ) -> Result<(), String> {
+        let head = self.initial * self.len;
+        if alphas.len() % self.len != 0 || alphas.len() < head {
+            return Err(format!(
+                "{} alpha values are not whole vectors of {} offsets holding the {} initial plans",
+                alphas.len(),
+                self.len,
+                self.initial
+            ));
+        }
+        if alphas[..head]
+            .iter()
+            .zip(&self.alphas[..head])
+            .any(|(a, b)| a.to_bits() != b.to_bits())
+        {
+            return Err("its first alphas are not this grid's initial plans".into());
+        }
+        let count = alphas.len() / self.len;
+        if by_cell.len() != self.grid.len()
+            || by_cell.iter().any(|list| {
+                list.windows(2).any(|w| w[0] >= w[1]) || list.last().is_some_and(|&i| i >= count)
+            })
+        {
+            return Err(format!(
+                "its decisions' lists are not one per cell ({} cells) of increasing indices below {count}",
+                self.grid.len()
+            ));
+        }
+        self.alphas = alphas;
+        self.by_cell = by_cell;
+        Ok(())
+    }
+
     /// `sum_s w(s) alpha(s - x)`.
     fn dot_at(&self, w: &[f64], alpha: &[f64], x: Cell) -> f64 {
         let (gw, gh) = (self.grid.width(), self.grid.height());

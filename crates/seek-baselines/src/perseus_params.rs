@@ -1,5 +1,7 @@
 //! The parameters of [`Perseus`](crate::Perseus) (`kind = "perseus"`) and their checks.
 
+use std::path::PathBuf;
+
 use serde::{Deserialize, Serialize};
 
 use seek_core::ParamError;
@@ -98,6 +100,12 @@ pub struct PerseusParams {
     /// Relative tolerance under which two candidates' values tie (the crate's tie rule);
     /// default `1e-12`, at most `1e-3`.
     pub tie_tolerance: f64,
+    /// A file keeping the solve (relative to the working directory); default none. Read
+    /// when it exists (solved with the same parameters for the same scenario, or refused
+    /// with what differs), otherwise written after the solve; the decisions are the same
+    /// to the bit either way.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solution: Option<PathBuf>,
 }
 
 impl Default for PerseusParams {
@@ -114,8 +122,33 @@ impl Default for PerseusParams {
             decision: Backup::Full,
             seed: 0,
             tie_tolerance: DEFAULT_TIE_TOLERANCE,
+            solution: None,
         }
     }
+}
+
+/// A solution file's path names a file, and one that does not exist yet a folder that
+/// does, so a solve is not lost for want of a place to write it.
+fn check_solution_path(path: &std::path::Path) -> Result<(), ParamError> {
+    let shown = format!("{:?}", path.display().to_string());
+    if path.is_dir() || path.file_name().is_none() {
+        return Err(ParamError::new(
+            "solution",
+            shown,
+            "must name a file, not a folder",
+        ));
+    }
+    if !path.exists() {
+        let folder = path.parent().filter(|p| !p.as_os_str().is_empty());
+        if folder.is_some_and(|f| !f.is_dir()) {
+            return Err(ParamError::new(
+                "solution",
+                shown,
+                "its folder does not exist (the solve would have nowhere to go)",
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn in_range(name: &'static str, value: usize, lo: usize, hi: usize) -> Result<usize, ParamError> {
@@ -135,7 +168,8 @@ impl PerseusParams {
     ///
     /// # Errors
     /// A count out of its range, `exploration` outside `[0, 1]`, a tie tolerance outside
-    /// `[0, 1e-3]`, or `backup` or `decision` `"cell"` outside the offset frame; the error
+    /// `[0, 1e-3]`, `backup` or `decision` `"cell"` outside the offset frame, or a
+    /// `solution` that names a folder or a file in a folder that does not exist; the error
     /// names the key and the value.
     pub fn validate(self) -> Result<Perseus, ParamError> {
         in_range("episodes", self.episodes, 1, 100_000)?;
@@ -162,6 +196,9 @@ impl PerseusParams {
                 "\"cell\"",
                 "needs frame = \"offset\" (the cell frame's decisions search their cell's set only already)",
             ));
+        }
+        if let Some(path) = &self.solution {
+            check_solution_path(path)?;
         }
         let tie_tolerance = check_tie_tolerance(self.tie_tolerance)?;
         Ok(Perseus::with_params(Self {

@@ -1,0 +1,331 @@
+//! A solve kept in a file (`solution = "path"`), so that a run, a trace or a rerun of the
+//! same policy and scenario reads it instead of solving again.
+//!
+//! The file is JSON: the parameters that shape the solve, the scenario it was solved for
+//! (grid, start, detection, outcomes, and an FNV-1a hash of the likelihood table's bits),
+//! the solve's figures, and the alpha vectors as little-endian doubles in base64 (one
+//! string per robot cell in the cell frame, one for the shared set in the offset frame,
+//! with the decisions' per-cell lists). Scalars are written as Rust prints a double
+//! (the shortest text that reads back to the same bits) and read back with Rust's
+//! correctly rounded parser, so a read solution is the solved one to the bit, and every
+//! decision on it the same. The tables and initial plans are rebuilt from the model, as
+//! the solve builds them, and the file's are checked against them.
+
+use std::io::Write;
+use std::path::Path;
+
+use base64::Engine;
+use base64::engine::general_purpose::STANDARD as BASE64;
+use serde::{Deserialize, Serialize};
+
+use seek_policy::SearchState;
+
+use super::Solution;
+use crate::PerseusParams;
+
+/// The `format` field of every solution file.
+const FORMAT: &str = "seek-perseus-solution";
+
+/// The layout's version; a file of another is refused.
+const VERSION: u32 = 1;
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SolutionFile {
+    format: String,
+    version: u32,
+    /// The parameters, without `solution`.
+    params: PerseusParams,
+    grid: [usize; 2],
+    start: [usize; 2],
+    detection: String,
+    outcomes: usize,
+    /// FNV-1a (64 bits) of the likelihood table's doubles, little-endian, 16 hex digits.
+    likelihood_hash: String,
+    belief_points: usize,
+    stages: usize,
+    start_value: String,
+    stage_values: Vec<String>,
+    sets: Sets,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+enum Sets {
+    /// Each robot cell's alpha vectors, concatenated, in cell order.
+    Cell { alphas: Vec<String> },
+    /// The shared set, concatenated, and for each robot cell the alphas a restricted
+    /// decision searches.
+    Offset {
+        alphas: String,
+        by_cell: Vec<Vec<usize>>,
+    },
+}
+
+/// Reads the solution at `path` for `params` and the scenario of `state`.
+///
+/// # Errors
+/// A file that cannot be read or is not a solution file of this version, one solved with
+/// other parameters (the first that differs named, with both values) or for another
+/// scenario; every message starts with the key and the path.
+pub(crate) fn read(
+    path: &Path,
+    params: &PerseusParams,
+    state: &SearchState<'_>,
+) -> Result<Solution, String> {
+    let at = |what: String| {
+        format!(
+            "perseus: solution = {:?}: {what}",
+            path.display().to_string()
+        )
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| at(format!("cannot be read: {e}")))?;
+    let file: SolutionFile = serde_json::from_str(&text)
+        .map_err(|e| at(format!("is not a Perseus solution file: {e}")))?;
+    if file.format != FORMAT || file.version != VERSION {
+        return Err(at(format!(
+            "is a {:?} file of version {}, not a {FORMAT:?} file of version {VERSION}",
+            file.format, file.version
+        )));
+    }
+    if let Some((key, was, is)) = first_difference(&file.params, params) {
+        return Err(at(format!(
+            "was solved with {key} = {was}, this policy has {key} = {is} (remove the file to solve again, or name another)"
+        )));
+    }
+    let mut solution = Solution::unsolved(params, state).map_err(at)?;
+    let grid = [solution.grid.width(), solution.grid.height()];
+    let start = [solution.start.x, solution.start.y];
+    let scenario = [
+        ("grid", format!("{:?}", file.grid), format!("{grid:?}")),
+        ("start", format!("{:?}", file.start), format!("{start:?}")),
+        (
+            "detection",
+            file.detection.clone(),
+            solution.detection.to_string(),
+        ),
+        (
+            "outcomes",
+            file.outcomes.to_string(),
+            solution.outcomes.to_string(),
+        ),
+        (
+            "the likelihood (its hash)",
+            file.likelihood_hash.clone(),
+            likelihood_hash(&solution),
+        ),
+    ];
+    if let Some((what, was, is)) = scenario.into_iter().find(|(_, was, is)| was != is) {
+        return Err(at(format!(
+            "was solved for another scenario: {what} {was}, this one's {is}"
+        )));
+    }
+    let number = |text: &str| {
+        text.parse::<f64>()
+            .map_err(|e| at(format!("holds {text:?} where a number belongs: {e}")))
+    };
+    solution.belief_points = file.belief_points;
+    solution.stages = file.stages;
+    solution.start_value = number(&file.start_value)?;
+    solution.stage_values = file
+        .stage_values
+        .iter()
+        .map(|v| number(v))
+        .collect::<Result<_, _>>()?;
+    let n = solution.grid.len();
+    match (file.sets, solution.offset.as_mut()) {
+        (Sets::Cell { alphas }, None) => {
+            if alphas.len() != n {
+                return Err(at(format!(
+                    "holds the sets of {} cells, the grid has {n}",
+                    alphas.len()
+                )));
+            }
+            solution.alphas = alphas
+                .iter()
+                .map(|a| match doubles(a) {
+                    Ok(set) if !set.is_empty() && set.len() % n == 0 => Ok(set),
+                    Ok(set) => Err(format!(
+                        "a cell's set of {} values is not whole vectors of {n} cells",
+                        set.len()
+                    )),
+                    Err(e) => Err(e),
+                })
+                .collect::<Result<_, _>>()
+                .map_err(at)?;
+        }
+        (Sets::Offset { alphas, by_cell }, Some(sets)) => {
+            sets.restore(doubles(&alphas).map_err(at)?, by_cell)
+                .map_err(at)?;
+        }
+        _ => unreachable!("the frame is one of the parameters compared"),
+    }
+    Ok(solution)
+}
+
+/// Writes `solution`, solved with `params`, to `path`: to a temporary file beside it, then
+/// renamed over it, so that a reader (another shard of the run) never sees half a file.
+///
+/// # Errors
+/// The file cannot be written or renamed; the message names the key and the path.
+pub(crate) fn write(
+    solution: &Solution,
+    path: &Path,
+    params: &PerseusParams,
+) -> Result<(), String> {
+    let at = |what: String| {
+        format!(
+            "perseus: solution = {:?}: {what}",
+            path.display().to_string()
+        )
+    };
+    let sets = match &solution.offset {
+        None => Sets::Cell {
+            alphas: solution.alphas.iter().map(|a| base64(a)).collect(),
+        },
+        Some(sets) => {
+            let (alphas, by_cell) = sets.kept();
+            Sets::Offset {
+                alphas: base64(alphas),
+                by_cell: by_cell.to_vec(),
+            }
+        }
+    };
+    let file = SolutionFile {
+        format: FORMAT.into(),
+        version: VERSION,
+        params: PerseusParams {
+            solution: None,
+            ..params.clone()
+        },
+        grid: [solution.grid.width(), solution.grid.height()],
+        start: [solution.start.x, solution.start.y],
+        detection: solution.detection.to_string(),
+        outcomes: solution.outcomes,
+        likelihood_hash: likelihood_hash(solution),
+        belief_points: solution.belief_points,
+        stages: solution.stages,
+        start_value: solution.start_value.to_string(),
+        stage_values: solution.stage_values.iter().map(f64::to_string).collect(),
+        sets,
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| at("names no file".into()))?
+        .to_string_lossy();
+    let temporary = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let written = std::fs::File::create(&temporary).and_then(|f| {
+        let mut out = std::io::BufWriter::new(f);
+        serde_json::to_writer(&mut out, &file).map_err(std::io::Error::other)?;
+        out.write_all(b"\n")?;
+        out.into_inner().map_err(|e| e.into_error())?.sync_all()
+    });
+    let renamed = written.and_then(|()| std::fs::rename(&temporary, path));
+    renamed.map_err(|e| {
+        let _ = std::fs::remove_file(&temporary);
+        at(format!("cannot be written: {e}"))
+    })
+}
+
+/// The first parameter that shapes the solve and differs between `was` and `is`, with both
+/// values as TOML writes them. `decision` and `tie_tolerance` shape it only from a second
+/// round on, where the solution so far guides the searches.
+fn first_difference(
+    was: &PerseusParams,
+    is: &PerseusParams,
+) -> Option<(&'static str, String, String)> {
+    let guided = was.rounds > 1 || is.rounds > 1;
+    let fields: [(&'static str, String, String, bool); 11] = [
+        (
+            "episodes",
+            was.episodes.to_string(),
+            is.episodes.to_string(),
+            true,
+        ),
+        (
+            "rounds",
+            was.rounds.to_string(),
+            is.rounds.to_string(),
+            true,
+        ),
+        (
+            "max_steps",
+            was.max_steps.to_string(),
+            is.max_steps.to_string(),
+            true,
+        ),
+        (
+            "stages",
+            was.stages.to_string(),
+            is.stages.to_string(),
+            true,
+        ),
+        (
+            "exploration",
+            was.exploration.to_string(),
+            is.exploration.to_string(),
+            true,
+        ),
+        (
+            "first_measurement",
+            text(&was.first_measurement),
+            text(&is.first_measurement),
+            true,
+        ),
+        ("frame", text(&was.frame), text(&is.frame), true),
+        ("backup", text(&was.backup), text(&is.backup), true),
+        ("seed", was.seed.to_string(), is.seed.to_string(), true),
+        ("decision", text(&was.decision), text(&is.decision), guided),
+        (
+            "tie_tolerance",
+            was.tie_tolerance.to_string(),
+            is.tie_tolerance.to_string(),
+            guided,
+        ),
+    ];
+    fields
+        .into_iter()
+        .find(|(_, a, b, shapes)| *shapes && a != b)
+        .map(|(key, a, b, _)| (key, a, b))
+}
+
+/// A choice as TOML writes it (`"offset"`).
+fn text<T: Serialize>(choice: &T) -> String {
+    serde_json::to_string(choice).unwrap_or_else(|e| e.to_string())
+}
+
+/// FNV-1a (64 bits) of the solve's likelihood table (the cell frame's, or the offset
+/// frame's), each double's bits little-endian, as 16 hex digits.
+fn likelihood_hash(solution: &Solution) -> String {
+    let table = match &solution.offset {
+        Some(sets) => sets.likelihood(),
+        None => &solution.likelihood,
+    };
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for byte in table.iter().flat_map(|v| v.to_bits().to_le_bytes()) {
+        hash ^= u64::from(byte);
+        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{hash:016x}")
+}
+
+fn base64(values: &[f64]) -> String {
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    BASE64.encode(bytes)
+}
+
+fn doubles(text: &str) -> Result<Vec<f64>, String> {
+    let bytes = BASE64
+        .decode(text)
+        .map_err(|e| format!("its alphas are not base64: {e}"))?;
+    if bytes.len() % 8 != 0 {
+        return Err(format!(
+            "its alphas hold {} bytes, not whole doubles",
+            bytes.len()
+        ));
+    }
+    Ok(bytes
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("chunks of 8")))
+        .collect())
+}

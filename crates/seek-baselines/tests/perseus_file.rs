@@ -1,0 +1,281 @@
+//! Perseus's solution files (`solution = "path"`): a read solve is the solved one to the
+//! bit, a file of other parameters or another scenario is refused by name, and a solve that
+//! cannot be written is not lost.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use seek_baselines::{FirstMeasurement, PerseusBackup, PerseusFrame, PerseusParams};
+use seek_bayes::{ObservationModel, Posterior};
+use seek_core::{Cell, Connectivity, Motion, VisitCounts};
+use seek_field::{PlumeParams, TruncatedSensor};
+use seek_policy::{Policy, SearchState};
+
+const MOTION: Motion = Motion::new(Connectivity::Four, false);
+
+fn model(side: usize, categories: u32, release_rate: f64) -> ObservationModel {
+    let grid = seek_core::Grid::new(side, side).unwrap();
+    ObservationModel::new(
+        grid,
+        Arc::new(
+            PlumeParams::isotropic(release_rate, 1.0, 1.0)
+                .validate()
+                .unwrap(),
+        ),
+        Arc::new(TruncatedSensor::new(1.0, categories).unwrap()),
+    )
+    .unwrap()
+}
+
+/// The parameters of a frame, with a solution file or none.
+type Params = fn(Option<&Path>) -> PerseusParams;
+
+fn cell_frame(solution: Option<&Path>) -> PerseusParams {
+    PerseusParams {
+        episodes: 30,
+        rounds: 1,
+        stages: 40,
+        exploration: 0.3,
+        first_measurement: FirstMeasurement::Positive,
+        solution: solution.map(Path::to_path_buf),
+        ..PerseusParams::default()
+    }
+}
+
+fn offset_frame(solution: Option<&Path>) -> PerseusParams {
+    PerseusParams {
+        frame: PerseusFrame::Offset,
+        backup: PerseusBackup::Cell,
+        decision: PerseusBackup::Cell,
+        ..cell_frame(solution)
+    }
+}
+
+/// What a policy does on the 5 x 5 search: the solve's figures (as bits), and the decisions
+/// and their values (as bits) along a search in which every measurement after the first
+/// hit is a miss.
+#[derive(Debug, PartialEq)]
+struct Behaviour {
+    figures: Vec<u64>,
+    alphas: usize,
+    steps: Vec<Cell>,
+    values: Vec<Option<u64>>,
+}
+
+fn behaviour(
+    params: &PerseusParams,
+    m: &ObservationModel,
+    start: Cell,
+) -> Result<Behaviour, String> {
+    let policy = params.clone().validate().map_err(|e| e.to_string())?;
+    let mut visits = VisitCounts::new(m.grid());
+    let mut at = start;
+    let mut pi = Posterior::uniform_except(m.grid(), &[at]).unwrap();
+    pi.update(m, at, 1).unwrap();
+    let mut rng = Pcg64Mcg::seed_from_u64(3);
+    let mut figures = Vec::new();
+    let mut alphas = 0;
+    let mut steps = Vec::new();
+    let mut values = Vec::new();
+    for k in 0..8 {
+        let state = SearchState::new(m, MOTION, &pi, at, &visits)
+            .unwrap()
+            .with_steps_taken(k);
+        let plan = policy.plan(&state, &mut rng).map_err(|e| e.to_string())?;
+        let next = plan.steps[0];
+        values.push(plan.info.objective.map(f64::to_bits));
+        if k == 0 {
+            let s = policy.solution(&state).map_err(|e| e.to_string())?;
+            figures = vec![
+                s.start_value.to_bits(),
+                s.value(&state).to_bits(),
+                s.belief_points as u64,
+                s.stages as u64,
+            ];
+            figures.extend(s.stage_values.iter().map(|v| v.to_bits()));
+            alphas = s.alpha_count();
+        }
+        steps.push(next);
+        visits.visit(next);
+        pi.observe_absence(next, 1.0).unwrap();
+        pi.update(m, next, 0).unwrap();
+        at = next;
+    }
+    Ok(Behaviour {
+        figures,
+        alphas,
+        steps,
+        values,
+    })
+}
+
+fn folder(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("seek-perseus-file-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn a_read_solution_is_the_solved_one_to_the_bit() {
+    let m = model(5, 3, 1.0);
+    let start = m.grid().center();
+    let dir = folder("bits");
+    let frames: [(&str, Params); 2] = [("cell", cell_frame), ("offset", offset_frame)];
+    for (frame, params) in frames {
+        let path = dir.join(format!("{frame}.json"));
+        let solved = behaviour(&params(None), &m, start).unwrap();
+        // Without the file: solved, and written.
+        assert_eq!(
+            behaviour(&params(Some(&path)), &m, start).unwrap(),
+            solved,
+            "{frame}"
+        );
+        let written = std::fs::read(&path).unwrap();
+        // With it: read, the same figures and decisions.
+        assert_eq!(
+            behaviour(&params(Some(&path)), &m, start).unwrap(),
+            solved,
+            "{frame}"
+        );
+        // The same solve writes the same bytes.
+        std::fs::remove_file(&path).unwrap();
+        behaviour(&params(Some(&path)), &m, start).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), written, "{frame}");
+        // The companion: a file whose figure was changed gives the changed figure, so the
+        // policy read it rather than solving again.
+        let mut json: serde_json::Value = serde_json::from_slice(&written).unwrap();
+        json["start_value"] = "1234.5".into();
+        std::fs::write(&path, json.to_string()).unwrap();
+        let read = behaviour(&params(Some(&path)), &m, start).unwrap();
+        assert_eq!(f64::from_bits(read.figures[0]), 1234.5, "{frame}");
+        assert_ne!(read, solved, "{frame}");
+    }
+}
+
+#[test]
+fn a_file_of_other_parameters_or_another_scenario_is_refused_by_name() {
+    let m = model(5, 3, 1.0);
+    let start = m.grid().center();
+    let dir = folder("refused");
+    let path = dir.join("s.json");
+    behaviour(&offset_frame(Some(&path)), &m, start).unwrap();
+    let refusal = |params: PerseusParams, m: &ObservationModel, start: Cell| {
+        let file = params.solution.clone().unwrap();
+        let err = behaviour(&params, m, start).unwrap_err();
+        assert!(
+            err.contains("solution = ") && err.contains(&*file.to_string_lossy()),
+            "names neither the key nor the file: {err}"
+        );
+        err
+    };
+    let err = refusal(
+        PerseusParams {
+            stages: 41,
+            ..offset_frame(Some(&path))
+        },
+        &m,
+        start,
+    );
+    assert!(
+        err.contains("stages = 40") && err.contains("stages = 41"),
+        "{err}"
+    );
+    let err = refusal(cell_frame(Some(&path)), &m, start);
+    assert!(
+        err.contains("frame = \"offset\"") && err.contains("frame = \"cell\""),
+        "{err}"
+    );
+    // `decision` shapes a solve only from a second round on: one round's file serves
+    // either rule, a two-round file only its own.
+    behaviour(
+        &PerseusParams {
+            decision: PerseusBackup::Full,
+            ..offset_frame(Some(&path))
+        },
+        &m,
+        start,
+    )
+    .unwrap();
+    let two = dir.join("two.json");
+    let two_rounds = |decision| PerseusParams {
+        rounds: 2,
+        decision,
+        episodes: 10,
+        ..offset_frame(Some(&two))
+    };
+    behaviour(&two_rounds(PerseusBackup::Cell), &m, start).unwrap();
+    let err = refusal(
+        PerseusParams {
+            solution: Some(path.with_file_name("two.json")),
+            ..two_rounds(PerseusBackup::Full)
+        },
+        &m,
+        start,
+    );
+    assert!(err.contains("decision = \"cell\""), "{err}");
+    // Another start, sensor or field.
+    let err = refusal(offset_frame(Some(&path)), &m, Cell::new(0, 0));
+    assert!(
+        err.contains("start [2, 2]") && err.contains("[0, 0]"),
+        "{err}"
+    );
+    let err = refusal(offset_frame(Some(&path)), &model(5, 2, 1.0), start);
+    assert!(err.contains("outcomes 3") && err.contains("2"), "{err}");
+    let err = refusal(offset_frame(Some(&path)), &model(5, 3, 2.0), start);
+    assert!(err.contains("likelihood"), "{err}");
+    // Not a solution file at all, or of another version.
+    std::fs::write(&path, "{\"format\": 1}").unwrap();
+    let err = refusal(offset_frame(Some(&path)), &m, start);
+    assert!(err.contains("not a Perseus solution file"), "{err}");
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&two).unwrap()).unwrap();
+    json["version"] = 9.into();
+    std::fs::write(&path, json.to_string()).unwrap();
+    let err = refusal(
+        PerseusParams {
+            solution: Some(path.clone()),
+            ..two_rounds(PerseusBackup::Cell)
+        },
+        &m,
+        start,
+    );
+    assert!(
+        err.contains("version 9") && err.contains("version 1"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_path_with_nowhere_to_write_is_refused_and_a_failed_write_loses_nothing() {
+    let dir = folder("paths");
+    for (path, says) in [
+        (dir.clone(), "must name a file"),
+        (dir.join("missing").join("s.json"), "folder does not exist"),
+    ] {
+        let err = cell_frame(Some(&path)).validate().unwrap_err().to_string();
+        assert!(err.contains("solution") && err.contains(says), "{err}");
+    }
+    // The folder goes after the check: the solve is kept and used all the same.
+    let m = model(5, 3, 1.0);
+    let start = m.grid().center();
+    let sub = dir.join("gone");
+    std::fs::create_dir(&sub).unwrap();
+    let policy = offset_frame(Some(&sub.join("s.json"))).validate().unwrap();
+    std::fs::remove_dir(&sub).unwrap();
+    let visits = VisitCounts::new(m.grid());
+    let mut pi = Posterior::uniform_except(m.grid(), &[start]).unwrap();
+    pi.update(&m, start, 1).unwrap();
+    let state = SearchState::new(&m, MOTION, &pi, start, &visits).unwrap();
+    let step = policy
+        .plan(&state, &mut Pcg64Mcg::seed_from_u64(3))
+        .unwrap()
+        .steps[0];
+    assert!(!sub.exists());
+    assert_eq!(
+        vec![step],
+        behaviour(&offset_frame(None), &m, start).unwrap().steps[..1]
+    );
+}
