@@ -325,13 +325,13 @@ impl Solution {
         let grid = state.model.grid();
         let mut w = vec![0.0; grid.len()];
         best_step(state, tie_tolerance, 1.0, |cells| {
-            Ok(cells
-                .iter()
-                .map(|&c| match &self.offset {
-                    Some(sets) => sets.step_value(c, &b, decision),
-                    None => self.step_value(grid.index(c), &b, &mut w),
-                })
-                .collect())
+            Ok(match &self.offset {
+                Some(sets) => sets.step_values(cells, &b, decision),
+                None => cells
+                    .iter()
+                    .map(|&c| self.step_value(grid.index(c), &b, &mut w))
+                    .collect(),
+            })
         })
     }
 

@@ -74,6 +74,10 @@ const CONVERGED: f64 = 1e-9;
 /// Stages in a row without a fall that end the solve.
 const CALM_STAGES: usize = 10;
 
+/// Belief points whose best alphas one pass over a set finds (`OffsetSets::bests`): 32
+/// points of isotropic-53 are 0.7 MB, within this machine's 1 MB of L2 cache per core.
+const POINT_BLOCK: usize = 32;
+
 /// The shared alpha-vector set over offsets, and the offset likelihoods.
 #[derive(Debug)]
 pub(crate) struct OffsetSets {
@@ -317,34 +321,68 @@ impl OffsetSets {
     }
 
     /// For each `(robot, weights)` query, the index and value of the best alpha of the
-    /// set's `range` (the lowest index among equals). Query by query over the alphas: the
-    /// weights stay in cache and the set streams in order, which measured faster than
-    /// taking every query's dot product with one alpha at a time.
+    /// set's `range` (the lowest index among equals).
     fn best_of(
         &self,
         queries: &[(Cell, Vec<f64>)],
         range: std::ops::Range<usize>,
     ) -> Vec<(usize, f64)> {
-        queries
-            .iter()
-            .map(|(x, w)| self.best_in(w, *x, range.clone()))
-            .collect()
+        let queries: Vec<(Cell, &[f64])> = queries.iter().map(|(x, w)| (*x, &w[..])).collect();
+        let set = &self.alphas[range.start * self.len..range.end * self.len];
+        self.best_of_set(&queries, set, range.start)
     }
 
-    /// `Q(x')`: one step to `next`, then the best plan for each outcome, at the belief `b`,
-    /// the plans searched in the whole set, or with `decision = "cell"` among the alphas
-    /// best at the last stage's points of `next`'s cell (the whole set where none stands).
-    pub(crate) fn step_value(&self, next: Cell, b: &[f64], decision: Backup) -> f64 {
-        let mut queries = Vec::with_capacity(self.outcomes);
-        self.push_weights(next, b, &mut queries);
-        let list = match decision {
-            Backup::Full => &[][..],
-            Backup::Cell => self.by_cell[self.grid.index(next)].as_slice(),
+    /// For each `(robot, weights)` query, the index (from `first`) and value of the best
+    /// of the alphas `set` (concatenated; the lowest index among equals). Alpha by alpha,
+    /// each alpha's dot products with every query taken while it is in cache: the set
+    /// streams from memory once, not once per query (at isotropic-19 after 150 stages the
+    /// set is 55 MB, over this machine's 16 MB of cache, and query by query a decision
+    /// read it twelve times). The same dot products, compared in the same order, as query
+    /// by query.
+    fn best_of_set(
+        &self,
+        queries: &[(Cell, &[f64])],
+        set: &[f64],
+        first: usize,
+    ) -> Vec<(usize, f64)> {
+        let mut best = vec![(first, f64::INFINITY); queries.len()];
+        for (i, alpha) in set.chunks_exact(self.len).enumerate() {
+            for ((x, w), b) in queries.iter().zip(&mut best) {
+                let v = self.dot_at(w, alpha, *x);
+                if v < b.1 {
+                    *b = (first + i, v);
+                }
+            }
+        }
+        best
+    }
+
+    /// `Q(x')` for each successor `x'` of `nexts` in turn: one step there, then the best
+    /// plan for each outcome, at the belief `b`, the plans searched in the whole set (for
+    /// every successor and outcome in one pass over it), or with `decision = "cell"` among
+    /// the alphas best at the last stage's points of the successor's cell (the whole set
+    /// where none stands).
+    pub(crate) fn step_values(&self, nexts: &[Cell], b: &[f64], decision: Backup) -> Vec<f64> {
+        let mut queries = Vec::with_capacity(nexts.len() * self.outcomes);
+        for &next in nexts {
+            self.push_weights(next, b, &mut queries);
+        }
+        let found: Vec<(usize, f64)> = match decision {
+            Backup::Full => {
+                let queries: Vec<(Cell, &[f64])> =
+                    queries.iter().map(|(x, w)| (*x, &w[..])).collect();
+                self.best_of_set(&queries, &self.alphas, 0)
+            }
+            Backup::Cell => queries
+                .iter()
+                .map(|(x, w)| self.best_among(w, *x, &self.by_cell[self.grid.index(*x)]))
+                .collect(),
         };
-        // Summed from 1 in outcome order, as before `decision` existed.
-        queries
-            .iter()
-            .fold(1.0, |q, (x, w)| q + self.best_among(w, *x, list).1)
+        // Each successor's summed from 1 in outcome order, as before `decision` existed.
+        found
+            .chunks_exact(self.outcomes)
+            .map(|mine| mine.iter().fold(1.0, |q, (_, v)| q + v))
+            .collect()
     }
 
     /// The alpha of the best legal step from `x` at `b` and the best next plan for each
@@ -561,18 +599,15 @@ impl OffsetSets {
     fn bests(&self, points: &[(usize, Vec<f64>)], set: &[f64]) -> Vec<(usize, f64)> {
         let chunk = points.len().div_ceil(cores()).max(1);
         let parts = in_parallel(points.len().div_ceil(chunk), |c| {
+            // Blocks of points, each a pass over the set (`best_of_set`).
             points[c * chunk..((c + 1) * chunk).min(points.len())]
-                .iter()
-                .map(|(x, b)| {
-                    let x = self.grid.cell(*x);
-                    let mut best = (0, f64::INFINITY);
-                    for (i, a) in set.chunks_exact(self.len).enumerate() {
-                        let v = self.dot_at(b, a, x);
-                        if v < best.1 {
-                            best = (i, v);
-                        }
-                    }
-                    best
+                .chunks(POINT_BLOCK)
+                .flat_map(|block| {
+                    let queries: Vec<(Cell, &[f64])> = block
+                        .iter()
+                        .map(|(x, b)| (self.grid.cell(*x), &b[..]))
+                        .collect();
+                    self.best_of_set(&queries, set, 0)
                 })
                 .collect::<Vec<(usize, f64)>>()
         });
