@@ -74,8 +74,12 @@ const CONVERGED: f64 = 1e-9;
 /// Stages in a row without a fall that end the solve.
 const CALM_STAGES: usize = 10;
 
+/// The bytes of alphas that `OffsetSets::best_of_set` searches for every query before it
+/// moves on: a quarter of a megabyte, within this machine's 512 kB of L2 cache per core.
+const ALPHA_BLOCK_BYTES: usize = 256 * 1024;
+
 /// Belief points whose best alphas one pass over a set finds (`OffsetSets::bests`): 32
-/// points of isotropic-53 are 0.7 MB, within this machine's 1 MB of L2 cache per core.
+/// points of isotropic-53 are 0.7 MB, about this machine's 512 kB of L2 cache per core.
 const POINT_BLOCK: usize = 32;
 
 /// The shared alpha-vector set over offsets, and the offset likelihoods.
@@ -333,12 +337,13 @@ impl OffsetSets {
     }
 
     /// For each `(robot, weights)` query, the index (from `first`) and value of the best
-    /// of the alphas `set` (concatenated; the lowest index among equals). Alpha by alpha,
-    /// each alpha's dot products with every query taken while it is in cache: the set
-    /// streams from memory once, not once per query (at isotropic-19 after 150 stages the
-    /// set is 55 MB, over this machine's 16 MB of cache, and query by query a decision
-    /// read it twelve times). The same dot products, compared in the same order, as query
-    /// by query.
+    /// of the alphas `set` (concatenated; the lowest index among equals). The set in
+    /// blocks of [`ALPHA_BLOCK_BYTES`], each block searched for every query in turn while
+    /// it is in cache: the set streams from memory once, not once per query (at
+    /// isotropic-19 after 150 stages the set is 55 MB, over this machine's 16 MB of cache,
+    /// and query by query a decision read it twelve times), and each query's weights stay
+    /// in the first-level cache over its block. The same dot products, compared in the
+    /// same order for each query, as query by query over the whole set.
     fn best_of_set(
         &self,
         queries: &[(Cell, &[f64])],
@@ -346,11 +351,15 @@ impl OffsetSets {
         first: usize,
     ) -> Vec<(usize, f64)> {
         let mut best = vec![(first, f64::INFINITY); queries.len()];
-        for (i, alpha) in set.chunks_exact(self.len).enumerate() {
+        let per_block = (ALPHA_BLOCK_BYTES / (self.len * std::mem::size_of::<f64>())).max(1);
+        for (k, block) in set.chunks(per_block * self.len).enumerate() {
+            let start = first + k * per_block;
             for ((x, w), b) in queries.iter().zip(&mut best) {
-                let v = self.dot_at(w, alpha, *x);
-                if v < b.1 {
-                    *b = (first + i, v);
+                for (i, alpha) in block.chunks_exact(self.len).enumerate() {
+                    let v = self.dot_at(w, alpha, *x);
+                    if v < b.1 {
+                        *b = (start + i, v);
+                    }
                 }
             }
         }
