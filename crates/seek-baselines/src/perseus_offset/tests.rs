@@ -1,4 +1,4 @@
-//! Unit tests of the offset frame's initial plans.
+//! Unit tests of the offset frame's initial plans and of its search of a set in blocks.
 
 use super::*;
 
@@ -65,4 +65,64 @@ fn the_initial_plans_walk_to_their_offset_then_spiral() {
     assert_eq!(at(plan, 3, 3, 0, 0), outside);
     assert_eq!(outside, set.iter().copied().fold(0.0, f64::max));
     assert!(outside > 21.0);
+}
+
+#[test]
+fn the_search_in_blocks_finds_what_a_search_query_by_query_finds() {
+    use std::sync::Arc;
+    let grid = Grid::new(5, 5).unwrap();
+    let model = ObservationModel::new(
+        grid,
+        Arc::new(
+            seek_field::PlumeParams::isotropic(1.0, 1.0, 1.0)
+                .validate()
+                .unwrap(),
+        ),
+        Arc::new(seek_field::TruncatedSensor::new(1.0, 3).unwrap()),
+    )
+    .unwrap();
+    let mut sets = OffsetSets::new(&model, 1.0).unwrap();
+    let len = sets.len;
+    let per_block = ALPHA_BLOCK_BYTES / (len * 8);
+    // Small integers, so that many alphas tie at a query: the lowest index must win.
+    let mut state: u64 = 7;
+    let mut draw = |k: u64| {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1);
+        ((state >> 33) % k) as f64
+    };
+    let count = 2 * per_block + 5;
+    sets.alphas = (0..count * len).map(|_| draw(3)).collect();
+    let queries: Vec<(Cell, Vec<f64>)> = (0..6)
+        .map(|q| {
+            (
+                Cell::new(q % 5, (3 * q) % 5),
+                (0..25).map(|_| draw(2)).collect(),
+            )
+        })
+        .collect();
+    let refs: Vec<(Cell, &[f64])> = queries.iter().map(|(x, w)| (*x, &w[..])).collect();
+    for from in [0, 3, per_block + 1] {
+        let set = &sets.alphas[from * len..];
+        let naive: Vec<(usize, f64)> = refs
+            .iter()
+            .map(|(x, w)| {
+                let mut best = (from, f64::INFINITY);
+                for (i, alpha) in set.chunks_exact(len).enumerate() {
+                    let v = sets.dot_at(w, alpha, *x);
+                    if v < best.1 {
+                        best = (from + i, v);
+                    }
+                }
+                best
+            })
+            .collect();
+        assert_eq!(sets.best_of_set(&refs, set, from), naive, "from {from}");
+    }
+    // The companion: a best alpha past the first block is found there, not in the first.
+    let mut with_last = sets.alphas.clone();
+    with_last.extend_from_slice(&vec![-1.0; len]);
+    let found = sets.best_of_set(&refs, &with_last, 0);
+    assert!(found.iter().all(|&(i, _)| i == count), "{found:?}");
 }
