@@ -54,10 +54,12 @@
 //! the points per cell instead of the set's size, and, where a successor's belief is one of
 //! the points there, the plan the whole set would pick.
 
+use pulp::{Simd, WithSimd};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use seek_bayes::ObservationModel;
+use seek_bayes::internal::Engine;
 use seek_core::{Cell, Grid, Motion};
 
 use crate::PerseusParams;
@@ -252,6 +254,7 @@ impl OffsetSets {
     }
 
     /// `sum_s w(s) alpha(s - x)`.
+    #[inline(always)]
     fn dot_at(&self, w: &[f64], alpha: &[f64], x: Cell) -> f64 {
         let (gw, gh) = (self.grid.width(), self.grid.height());
         let mut sum = 0.0;
@@ -345,6 +348,23 @@ impl OffsetSets {
     /// in the first-level cache over its block. The same dot products, compared in the
     /// same order for each query, as query by query over the whole set.
     fn best_of_set(
+        &self,
+        queries: &[(Cell, &[f64])],
+        set: &[f64],
+        first: usize,
+    ) -> Vec<(usize, f64)> {
+        Engine::new().run(BestOfSet {
+            sets: self,
+            queries,
+            set,
+            first,
+        })
+    }
+
+    /// [`OffsetSets::best_of_set`]'s search, compiled into the instruction set of its
+    /// [`BestOfSet`] operation.
+    #[inline(always)]
+    fn best_of_set_scalar(
         &self,
         queries: &[(Cell, &[f64])],
         set: &[f64],
@@ -627,14 +647,14 @@ impl OffsetSets {
     /// chunk per core.
     fn values_of(&self, points: &[(usize, Vec<f64>)], which: &[usize], alpha: &[f64]) -> Vec<f64> {
         let chunk = which.len().div_ceil(cores()).max(1);
+        let engine = Engine::new();
         let parts = in_parallel(which.len().div_ceil(chunk), |c| {
-            which[c * chunk..((c + 1) * chunk).min(which.len())]
-                .iter()
-                .map(|&j| {
-                    let (x, b) = &points[j];
-                    self.dot_at(b, alpha, self.grid.cell(*x))
-                })
-                .collect::<Vec<f64>>()
+            engine.run(ValuesOf {
+                sets: self,
+                points,
+                which: &which[c * chunk..((c + 1) * chunk).min(which.len())],
+                alpha,
+            })
         });
         parts.concat()
     }
@@ -647,11 +667,13 @@ fn cores() -> usize {
 
 /// The index in the offset grid of the offset of grid cell `(0, y)` from the robot `at`:
 /// row `y`'s offsets from `at` are the `W` entries from there.
+#[inline(always)]
 fn row_start(w: usize, h: usize, at: Cell, y: usize) -> usize {
     (y + h - 1 - at.y) * (2 * w - 1) + (w - 1 - at.x)
 }
 
 /// `a . b` with four partial sums in a fixed order (the same on every machine).
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut s = [0.0; 4];
     let mut ca = a.chunks_exact(4);
@@ -750,3 +772,49 @@ fn spiral_alpha(w: usize, h: usize) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests;
+
+/// [`OffsetSets::best_of_set`] as a [`pulp::WithSimd`] operation: the search and every dot
+/// product it takes inlined into the instruction set the engine runs (AVX2 where the CPU
+/// has it), where the four partial sums of [`dot`] are one vector. Each lane still adds
+/// its products in order, and Rust never fuses a product and a sum, so the results are the
+/// same bits as the portable code's.
+struct BestOfSet<'a> {
+    sets: &'a OffsetSets,
+    queries: &'a [(Cell, &'a [f64])],
+    set: &'a [f64],
+    first: usize,
+}
+
+impl WithSimd for BestOfSet<'_> {
+    type Output = Vec<(usize, f64)>;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) -> Self::Output {
+        self.sets
+            .best_of_set_scalar(self.queries, self.set, self.first)
+    }
+}
+
+/// The values of one alpha at belief points (`OffsetSets::values_of`'s work for one core)
+/// as a [`pulp::WithSimd`] operation, as [`BestOfSet`] and with the same bits.
+struct ValuesOf<'a> {
+    sets: &'a OffsetSets,
+    points: &'a [(usize, Vec<f64>)],
+    which: &'a [usize],
+    alpha: &'a [f64],
+}
+
+impl WithSimd for ValuesOf<'_> {
+    type Output = Vec<f64>;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) -> Self::Output {
+        self.which
+            .iter()
+            .map(|&j| {
+                let (x, b) = &self.points[j];
+                self.sets.dot_at(b, self.alpha, self.sets.grid.cell(*x))
+            })
+            .collect()
+    }
+}

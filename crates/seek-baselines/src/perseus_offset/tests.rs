@@ -120,6 +120,31 @@ fn the_search_in_blocks_finds_what_a_search_query_by_query_finds() {
             .collect();
         assert_eq!(sets.best_of_set(&refs, set, from), naive, "from {from}");
     }
+    // Fractional values, whose sums round: the vector engine's bits are the scalar code's.
+    let naive = |sets: &OffsetSets, refs: &[(Cell, &[f64])]| -> Vec<(usize, f64)> {
+        refs.iter()
+            .map(|(x, w)| {
+                let mut best = (0, f64::INFINITY);
+                for (i, alpha) in sets.alphas.chunks_exact(len).enumerate() {
+                    let v = sets.dot_at(w, alpha, *x);
+                    if v < best.1 {
+                        best = (i, v);
+                    }
+                }
+                best
+            })
+            .collect()
+    };
+    sets.alphas = (0..count * len)
+        .map(|_| draw(1 << 20) / 3.0 + 0.1)
+        .collect();
+    let fractional: Vec<(Cell, Vec<f64>)> = queries
+        .iter()
+        .map(|(x, _)| (*x, (0..25).map(|_| draw(1 << 20) / 7.0 + 0.01).collect()))
+        .collect();
+    let refs: Vec<(Cell, &[f64])> = fractional.iter().map(|(x, w)| (*x, &w[..])).collect();
+    let found = sets.best_of_set(&refs, &sets.alphas, 0);
+    assert_eq!(found, naive(&sets, &refs));
     // The companion: a best alpha past the first block is found there, not in the first.
     let mut with_last = sets.alphas.clone();
     with_last.extend_from_slice(&vec![-1.0; len]);
