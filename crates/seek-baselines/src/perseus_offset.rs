@@ -54,16 +54,14 @@
 //! the points per cell instead of the set's size, and, where a successor's belief is one of
 //! the points there, the plan the whole set would pick.
 
-use pulp::{Simd, WithSimd};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use seek_bayes::ObservationModel;
-use seek_bayes::internal::Engine;
 use seek_core::{Cell, Grid, Motion};
 
 use crate::PerseusParams;
-use crate::perseus::{Backup, in_parallel};
+use crate::perseus::Backup;
 
 /// Relative tolerance of the check that the field's likelihood depends on the offset only.
 const INVARIANCE_TOLERANCE: f64 = 1e-12;
@@ -75,14 +73,6 @@ const CONVERGED: f64 = 1e-9;
 
 /// Stages in a row without a fall that end the solve.
 const CALM_STAGES: usize = 10;
-
-/// The bytes of alphas that `OffsetSets::best_of_set` searches for every query before it
-/// moves on: a quarter of a megabyte, within this machine's 512 kB of L2 cache per core.
-const ALPHA_BLOCK_BYTES: usize = 256 * 1024;
-
-/// Belief points whose best alphas one pass over a set finds (`OffsetSets::bests`): 32
-/// points of isotropic-53 are 0.7 MB, about this machine's 512 kB of L2 cache per core.
-const POINT_BLOCK: usize = 32;
 
 /// The shared alpha-vector set over offsets, and the offset likelihoods.
 #[derive(Debug)]
@@ -253,53 +243,6 @@ impl OffsetSets {
         Ok(())
     }
 
-    /// `sum_s w(s) alpha(s - x)`.
-    #[inline(always)]
-    fn dot_at(&self, w: &[f64], alpha: &[f64], x: Cell) -> f64 {
-        let (gw, gh) = (self.grid.width(), self.grid.height());
-        let mut sum = 0.0;
-        for y in 0..gh {
-            let base = row_start(gw, gh, x, y);
-            sum += dot(&w[y * gw..(y + 1) * gw], &alpha[base..base + gw]);
-        }
-        sum
-    }
-
-    /// The index and value of the set's best alpha for the weights `w` at robot `x`.
-    fn argmin(&self, w: &[f64], x: Cell) -> (usize, f64) {
-        self.best_in(w, x, 0..self.alpha_count())
-    }
-
-    /// The index and value of the best alpha of the set's `range` for the weights `w` at
-    /// robot `x` (the lowest index among equals).
-    fn best_in(&self, w: &[f64], x: Cell, range: std::ops::Range<usize>) -> (usize, f64) {
-        let mut best = (range.start, f64::INFINITY);
-        for i in range {
-            let v = self.dot_at(w, &self.alphas[i * self.len..(i + 1) * self.len], x);
-            if v < best.1 {
-                best = (i, v);
-            }
-        }
-        best
-    }
-
-    /// The index and value of the best of the alphas `list` (increasing indices), or of
-    /// the whole set where `list` is empty, for the weights `w` at robot `x` (the lowest
-    /// index among equals).
-    fn best_among(&self, w: &[f64], x: Cell, list: &[usize]) -> (usize, f64) {
-        if list.is_empty() {
-            return self.argmin(w, x);
-        }
-        let mut best = (list[0], f64::INFINITY);
-        for &i in list {
-            let v = self.dot_at(w, &self.alphas[i * self.len..(i + 1) * self.len], x);
-            if v < best.1 {
-                best = (i, v);
-            }
-        }
-        best
-    }
-
     /// `V(x, b)`.
     pub(crate) fn value_at(&self, x: Cell, b: &[f64]) -> f64 {
         self.argmin(b, x).1
@@ -325,65 +268,6 @@ impl OffsetSets {
             w[self.grid.index(next)] *= 1.0 - self.detection;
             queries.push((next, w));
         }
-    }
-
-    /// For each `(robot, weights)` query, the index and value of the best alpha of the
-    /// set's `range` (the lowest index among equals).
-    fn best_of(
-        &self,
-        queries: &[(Cell, Vec<f64>)],
-        range: std::ops::Range<usize>,
-    ) -> Vec<(usize, f64)> {
-        let queries: Vec<(Cell, &[f64])> = queries.iter().map(|(x, w)| (*x, &w[..])).collect();
-        let set = &self.alphas[range.start * self.len..range.end * self.len];
-        self.best_of_set(&queries, set, range.start)
-    }
-
-    /// For each `(robot, weights)` query, the index (from `first`) and value of the best
-    /// of the alphas `set` (concatenated; the lowest index among equals). The set in
-    /// blocks of [`ALPHA_BLOCK_BYTES`], each block searched for every query in turn while
-    /// it is in cache: the set streams from memory once, not once per query (at
-    /// isotropic-19 after 150 stages the set is 55 MB, over this machine's 16 MB of cache,
-    /// and query by query a decision read it twelve times), and each query's weights stay
-    /// in the first-level cache over its block. The same dot products, compared in the
-    /// same order for each query, as query by query over the whole set.
-    fn best_of_set(
-        &self,
-        queries: &[(Cell, &[f64])],
-        set: &[f64],
-        first: usize,
-    ) -> Vec<(usize, f64)> {
-        Engine::new().run(BestOfSet {
-            sets: self,
-            queries,
-            set,
-            first,
-        })
-    }
-
-    /// [`OffsetSets::best_of_set`]'s search, compiled into the instruction set of its
-    /// [`BestOfSet`] operation.
-    #[inline(always)]
-    fn best_of_set_scalar(
-        &self,
-        queries: &[(Cell, &[f64])],
-        set: &[f64],
-        first: usize,
-    ) -> Vec<(usize, f64)> {
-        let mut best = vec![(first, f64::INFINITY); queries.len()];
-        let per_block = (ALPHA_BLOCK_BYTES / (self.len * std::mem::size_of::<f64>())).max(1);
-        for (k, block) in set.chunks(per_block * self.len).enumerate() {
-            let start = first + k * per_block;
-            for ((x, w), b) in queries.iter().zip(&mut best) {
-                for (i, alpha) in block.chunks_exact(self.len).enumerate() {
-                    let v = self.dot_at(w, alpha, *x);
-                    if v < b.1 {
-                        *b = (start + i, v);
-                    }
-                }
-            }
-        }
-        best
     }
 
     /// `Q(x')` for each successor `x'` of `nexts` in turn: one step there, then the best
@@ -586,28 +470,6 @@ impl OffsetSets {
         run
     }
 
-    /// For each `(robot, weights)` query, the index and value of the set's best alpha (the
-    /// lowest index among equals), the set split in one chunk per core and the chunks'
-    /// bests merged in chunk order.
-    fn argmins(&self, queries: &[(Cell, Vec<f64>)]) -> Vec<(usize, f64)> {
-        let count = self.alpha_count();
-        let chunk = count.div_ceil(cores()).max(1);
-        let parts = in_parallel(count.div_ceil(chunk), |c| {
-            self.best_of(queries, c * chunk..((c + 1) * chunk).min(count))
-        });
-        (0..queries.len())
-            .map(|q| {
-                parts
-                    .iter()
-                    .map(|p| p[q])
-                    .fold(
-                        (0, f64::INFINITY),
-                        |best, c| if c.1 < best.1 { c } else { best },
-                    )
-            })
-            .collect()
-    }
-
     /// For each robot cell, the indices (increasing, each once) of the alphas `bests` names
     /// as best at the points whose robot stands there.
     fn candidates(&self, points: &[(usize, Vec<f64>)], bests: &[(usize, f64)]) -> Vec<Vec<usize>> {
@@ -621,48 +483,6 @@ impl OffsetSets {
         }
         lists
     }
-
-    /// Every point's best of the alphas `set` (concatenated): its index in `set` (the
-    /// lowest among equals) and value, the points split in one chunk per core and gathered
-    /// in point order.
-    fn bests(&self, points: &[(usize, Vec<f64>)], set: &[f64]) -> Vec<(usize, f64)> {
-        let chunk = points.len().div_ceil(cores()).max(1);
-        let parts = in_parallel(points.len().div_ceil(chunk), |c| {
-            // Blocks of points, each a pass over the set (`best_of_set`).
-            points[c * chunk..((c + 1) * chunk).min(points.len())]
-                .chunks(POINT_BLOCK)
-                .flat_map(|block| {
-                    let queries: Vec<(Cell, &[f64])> = block
-                        .iter()
-                        .map(|(x, b)| (self.grid.cell(*x), &b[..]))
-                        .collect();
-                    self.best_of_set(&queries, set, 0)
-                })
-                .collect::<Vec<(usize, f64)>>()
-        });
-        parts.concat()
-    }
-
-    /// The value of `alpha` at each of the points `which`, in their order, split in one
-    /// chunk per core.
-    fn values_of(&self, points: &[(usize, Vec<f64>)], which: &[usize], alpha: &[f64]) -> Vec<f64> {
-        let chunk = which.len().div_ceil(cores()).max(1);
-        let engine = Engine::new();
-        let parts = in_parallel(which.len().div_ceil(chunk), |c| {
-            engine.run(ValuesOf {
-                sets: self,
-                points,
-                which: &which[c * chunk..((c + 1) * chunk).min(which.len())],
-                alpha,
-            })
-        });
-        parts.concat()
-    }
-}
-
-/// The machine's cores.
-fn cores() -> usize {
-    std::thread::available_parallelism().map_or(1, usize::from)
 }
 
 /// The index in the offset grid of the offset of grid cell `(0, y)` from the robot `at`:
@@ -670,24 +490,6 @@ fn cores() -> usize {
 #[inline(always)]
 fn row_start(w: usize, h: usize, at: Cell, y: usize) -> usize {
     (y + h - 1 - at.y) * (2 * w - 1) + (w - 1 - at.x)
-}
-
-/// `a . b` with four partial sums in a fixed order (the same on every machine).
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut s = [0.0; 4];
-    let mut ca = a.chunks_exact(4);
-    let mut cb = b.chunks_exact(4);
-    for (x, y) in ca.by_ref().zip(cb.by_ref()) {
-        for k in 0..4 {
-            s[k] += x[k] * y[k];
-        }
-    }
-    let mut tail = 0.0;
-    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
-        tail += x * y;
-    }
-    (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
 /// The initial set (module docs): for every offset `c` of even coordinates, the plan that
@@ -770,51 +572,6 @@ fn spiral_alpha(w: usize, h: usize) -> Vec<f64> {
     alpha
 }
 
+mod search;
 #[cfg(test)]
 mod tests;
-
-/// [`OffsetSets::best_of_set`] as a [`pulp::WithSimd`] operation: the search and every dot
-/// product it takes inlined into the instruction set the engine runs (AVX2 where the CPU
-/// has it), where the four partial sums of [`dot`] are one vector. Each lane still adds
-/// its products in order, and Rust never fuses a product and a sum, so the results are the
-/// same bits as the portable code's.
-struct BestOfSet<'a> {
-    sets: &'a OffsetSets,
-    queries: &'a [(Cell, &'a [f64])],
-    set: &'a [f64],
-    first: usize,
-}
-
-impl WithSimd for BestOfSet<'_> {
-    type Output = Vec<(usize, f64)>;
-
-    #[inline(always)]
-    fn with_simd<S: Simd>(self, _simd: S) -> Self::Output {
-        self.sets
-            .best_of_set_scalar(self.queries, self.set, self.first)
-    }
-}
-
-/// The values of one alpha at belief points (`OffsetSets::values_of`'s work for one core)
-/// as a [`pulp::WithSimd`] operation, as [`BestOfSet`] and with the same bits.
-struct ValuesOf<'a> {
-    sets: &'a OffsetSets,
-    points: &'a [(usize, Vec<f64>)],
-    which: &'a [usize],
-    alpha: &'a [f64],
-}
-
-impl WithSimd for ValuesOf<'_> {
-    type Output = Vec<f64>;
-
-    #[inline(always)]
-    fn with_simd<S: Simd>(self, _simd: S) -> Self::Output {
-        self.which
-            .iter()
-            .map(|&j| {
-                let (x, b) = &self.points[j];
-                self.sets.dot_at(b, self.alpha, self.sets.grid.cell(*x))
-            })
-            .collect()
-    }
-}

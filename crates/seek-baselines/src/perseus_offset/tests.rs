@@ -1,5 +1,6 @@
 //! Unit tests of the offset frame's initial plans and of its search of a set in blocks.
 
+use super::search::ALPHA_BLOCK_BYTES;
 use super::*;
 
 /// `alpha` at offset `(dx, dy)` of a grid `w` wide and `h` high.
