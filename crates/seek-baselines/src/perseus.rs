@@ -119,9 +119,7 @@ impl Perseus {
         solution.check(state)?;
         Ok(Arc::clone(solution))
     }
-}
 
-impl Perseus {
     /// The solution of `solution = "path"` when the file exists, else a solve (written
     /// there when the key is given). A solve that cannot be written is kept and used, and
     /// the failure said on the standard error: a run does not lose it for want of a file.
