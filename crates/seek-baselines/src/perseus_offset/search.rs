@@ -82,7 +82,7 @@ impl OffsetSets {
     /// of the alphas `set` (concatenated; the lowest index among equals). The set in
     /// blocks of [`ALPHA_BLOCK_BYTES`], each block searched for every query in turn while
     /// it is in cache: the set streams from memory once, not once per query (at
-    /// isotropic-19 after 150 stages the set is 55 MB, over this machine's 16 MB of cache,
+    /// isotropic-19 after 150 stages the set is 69 MB, over this machine's 16 MB of cache,
     /// and query by query a decision read it twelve times), and each query's weights stay
     /// in the first-level cache over its block. The same dot products, compared in the
     /// same order for each query, as query by query over the whole set.
