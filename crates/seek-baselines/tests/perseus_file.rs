@@ -153,6 +153,7 @@ fn a_read_solution_is_the_solved_one_to_the_bit() {
         assert_eq!(f64::from_bits(read.figures[0]), 1234.5, "{frame}");
         assert_ne!(read, solved, "{frame}");
     }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -218,12 +219,9 @@ fn a_file_of_other_parameters_or_another_scenario_is_refused_by_name() {
     assert!(err.contains("decision = \"cell\""), "{err}");
     // Another start, sensor or field.
     let err = refusal(offset_frame(Some(&path)), &m, Cell::new(0, 0));
-    assert!(
-        err.contains("start [2, 2]") && err.contains("[0, 0]"),
-        "{err}"
-    );
+    assert!(err.contains("start [2, 2], this one's [0, 0]"), "{err}");
     let err = refusal(offset_frame(Some(&path)), &model(5, 2, 1.0), start);
-    assert!(err.contains("outcomes 3") && err.contains("2"), "{err}");
+    assert!(err.contains("outcomes 3, this one's 2"), "{err}");
     let err = refusal(offset_frame(Some(&path)), &model(5, 3, 2.0), start);
     assert!(err.contains("likelihood"), "{err}");
     // Not a solution file at all, or of another version.
@@ -246,6 +244,7 @@ fn a_file_of_other_parameters_or_another_scenario_is_refused_by_name() {
         err.contains("version 9") && err.contains("version 1"),
         "{err}"
     );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -278,4 +277,5 @@ fn a_path_with_nowhere_to_write_is_refused_and_a_failed_write_loses_nothing() {
         vec![step],
         behaviour(&offset_frame(None), &m, start).unwrap().steps[..1]
     );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

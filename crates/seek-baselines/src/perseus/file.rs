@@ -235,58 +235,31 @@ fn first_difference(
     is: &PerseusParams,
 ) -> Option<(&'static str, String, String)> {
     let guided = was.rounds > 1 || is.rounds > 1;
-    let fields: [(&'static str, String, String, bool); 11] = [
-        (
-            "episodes",
-            was.episodes.to_string(),
-            is.episodes.to_string(),
-            true,
-        ),
-        (
-            "rounds",
-            was.rounds.to_string(),
-            is.rounds.to_string(),
-            true,
-        ),
-        (
-            "max_steps",
-            was.max_steps.to_string(),
-            is.max_steps.to_string(),
-            true,
-        ),
-        (
-            "stages",
-            was.stages.to_string(),
-            is.stages.to_string(),
-            true,
-        ),
-        (
-            "exploration",
-            was.exploration.to_string(),
-            is.exploration.to_string(),
-            true,
-        ),
-        (
-            "first_measurement",
-            text(&was.first_measurement),
-            text(&is.first_measurement),
-            true,
-        ),
-        ("frame", text(&was.frame), text(&is.frame), true),
-        ("backup", text(&was.backup), text(&is.backup), true),
-        ("seed", was.seed.to_string(), is.seed.to_string(), true),
-        ("decision", text(&was.decision), text(&is.decision), guided),
-        (
-            "tie_tolerance",
-            was.tie_tolerance.to_string(),
-            is.tie_tolerance.to_string(),
-            guided,
-        ),
-    ];
-    fields
+    shaping(was)
         .into_iter()
-        .find(|(_, a, b, shapes)| *shapes && a != b)
-        .map(|(key, a, b, _)| (key, a, b))
+        .zip(shaping(is))
+        .find(|((key, a), (_, b))| a != b && (guided || !GUIDED_ONLY.contains(key)))
+        .map(|((key, a), (_, b))| (key, a, b))
+}
+
+/// The parameters that shape the solve only where the solution guides the searches.
+const GUIDED_ONLY: [&str; 2] = ["decision", "tie_tolerance"];
+
+/// Every parameter that can shape the solve, named, its value as TOML writes it.
+fn shaping(p: &PerseusParams) -> [(&'static str, String); 11] {
+    [
+        ("episodes", p.episodes.to_string()),
+        ("rounds", p.rounds.to_string()),
+        ("max_steps", p.max_steps.to_string()),
+        ("stages", p.stages.to_string()),
+        ("exploration", p.exploration.to_string()),
+        ("first_measurement", text(&p.first_measurement)),
+        ("frame", text(&p.frame)),
+        ("backup", text(&p.backup)),
+        ("seed", p.seed.to_string()),
+        ("decision", text(&p.decision)),
+        ("tie_tolerance", p.tie_tolerance.to_string()),
+    ]
 }
 
 /// A choice as TOML writes it (`"offset"`).
