@@ -68,7 +68,7 @@ mod file;
 
 use crate::SpaceAwareInfotaxis;
 use crate::choice::best_step;
-use crate::perseus_offset::OffsetSets;
+use crate::perseus_offset::{OffsetSets, Stages};
 pub use crate::perseus_params::{Backup, FirstMeasurement, Frame, PerseusParams};
 use crate::perseus_points::{Guide, collect_beliefs, normalised};
 
@@ -128,10 +128,22 @@ impl Perseus {
         let Some(path) = &params.solution else {
             return Solution::solve(params, state);
         };
-        if path.exists() {
-            return file::read(path, params, state);
-        }
-        let solution = Solution::solve(params, state)?;
+        let solution = if path.exists() {
+            match file::read(path, params, state)? {
+                file::Kept::Whole(solution) => return Ok(solution),
+                file::Kept::Fewer(solution) => {
+                    eprintln!(
+                        "perseus: solution = {:?}: going on from its {} stages to {}",
+                        path.display().to_string(),
+                        solution.stages,
+                        params.stages
+                    );
+                    Solution::solve_on(solution, params, state)?
+                }
+            }
+        } else {
+            Solution::solve(params, state)?
+        };
         if let Err(e) = file::write(&solution, path, params) {
             eprintln!("{e}; the run goes on with the solve in memory");
         }
@@ -162,11 +174,30 @@ pub struct Solution {
     pub start_value: f64,
     /// `start_value` after each stage.
     pub stage_values: Vec<f64>,
+    /// Whether the last round's stages stopped because the values converged (the cell
+    /// frame; the offset frame's sets keep their own count).
+    converged: bool,
+    /// FNV-1a of the belief points' cells and bits, what a solve of more stages checks its
+    /// points against.
+    points_hash: u64,
 }
 
 impl Solution {
     fn solve(params: &PerseusParams, state: &SearchState<'_>) -> Result<Self, String> {
-        let mut solution = Self::unsolved(params, state)?;
+        Self::solve_on(Self::unsolved(params, state)?, params, state)
+    }
+
+    /// The stages of `solution` up to `params.stages`: all of them from an unsolved one, or
+    /// the rest of its one round from a solution of fewer stages (read from a file): the
+    /// same to the bit either way, since the points are drawn again from the same streams
+    /// and the stages go on from where its sets and progress stand.
+    fn solve_on(
+        mut solution: Self,
+        params: &PerseusParams,
+        state: &SearchState<'_>,
+    ) -> Result<Self, String> {
+        let done = solution.stages;
+        debug_assert!(done == 0 || params.rounds == 1);
         let mut beliefs = Vec::new();
         let mut firsts = Vec::new();
         for round in 0..params.rounds {
@@ -177,20 +208,33 @@ impl Solution {
             };
             collect_beliefs(params, state, round, &guide, &mut beliefs, &mut firsts)
                 .map_err(|e| e.to_string())?;
+            let from = if round == 0 { done } else { 0 };
+            if from > 0 && points_hash(&beliefs) != solution.points_hash {
+                return Err(format!(
+                    "perseus: the solve of {done} stages to go on from was solved on other belief points than these searches draw (another version's?); remove its file to solve again"
+                ));
+            }
+            let at = Stages { round, from };
             if let Some(sets) = solution.offset.as_mut() {
+                if from > 0 {
+                    sets.check_progress(&beliefs).map_err(|e| {
+                        format!("perseus: the solve of {done} stages to go on from: {e}")
+                    })?;
+                }
                 solution.stages += sets.solve_round(
                     params,
-                    round,
+                    at,
                     state.motion,
                     &beliefs,
                     &firsts,
                     &mut solution.stage_values,
                 );
             } else {
-                solution.solve_round(params, round, state.motion, &beliefs, &firsts);
+                solution.solve_round(params, at, state.motion, &beliefs, &firsts);
             }
         }
         solution.belief_points = beliefs.len();
+        solution.points_hash = points_hash(&beliefs);
         let values: Vec<f64> = firsts
             .iter()
             .map(|&i| solution.value_at(beliefs[i].0, &beliefs[i].1))
@@ -261,14 +305,27 @@ impl Solution {
             stages: 0,
             start_value: 0.0,
             stage_values: Vec::new(),
+            converged: false,
+            points_hash: 0,
         })
     }
 
-    /// Perseus' stages on the points so far, until the values converge or `stages` ran.
+    /// Whether the last round's stages stopped because the values converged: a solve of
+    /// more stages would stop where this one did.
+    pub(crate) fn converged(&self) -> bool {
+        match &self.offset {
+            Some(sets) => sets.kept().2.converged(),
+            None => self.converged,
+        }
+    }
+
+    /// Perseus' stages on the points so far, until the values converge or `stages` ran;
+    /// from stage `at.from` on where that is not 0 (the sets then those of the stages
+    /// before, from which every point's value follows).
     fn solve_round(
         &mut self,
         params: &PerseusParams,
-        round: usize,
+        at: Stages,
         motion: Motion,
         beliefs: &[(usize, Vec<f64>)],
         firsts: &[usize],
@@ -278,8 +335,10 @@ impl Solution {
         for (i, (x, _)) in beliefs.iter().enumerate() {
             by_cell[*x].push(i);
         }
+        let round = at.round;
         let mut values: Vec<f64> = beliefs.iter().map(|(x, b)| self.value_at(*x, b)).collect();
-        for stage in 0..params.stages {
+        self.converged = false;
+        for stage in at.from..params.stages {
             // Each cell's stage reads only the last stage's sets: the cells run on scoped
             // threads of their own (never the caller's thread pool, whose other jobs may be
             // episodes waiting for this very solve), each cell with its own stream, and are
@@ -307,6 +366,7 @@ impl Solution {
             self.stage_values
                 .push(firsts.iter().map(|&i| values[i]).sum::<f64>() / firsts.len().max(1) as f64);
             if fall <= CONVERGED {
+                self.converged = true;
                 break;
             }
         }
@@ -552,6 +612,26 @@ pub(crate) fn in_parallel<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> V
     });
     results.sort_by_key(|(i, _)| *i);
     results.into_iter().map(|(_, r)| r).collect()
+}
+
+/// FNV-1a (64 bits) of the points' robot cells (little-endian `u64`) and beliefs' bits.
+fn points_hash(points: &[(usize, Vec<f64>)]) -> u64 {
+    fnv1a(points.iter().flat_map(|(x, b)| {
+        (*x as u64)
+            .to_le_bytes()
+            .into_iter()
+            .chain(b.iter().flat_map(|v| v.to_bits().to_le_bytes()))
+    }))
+}
+
+/// FNV-1a (64 bits) of `bytes`.
+pub(crate) fn fnv1a(bytes: impl IntoIterator<Item = u8>) -> u64 {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for byte in bytes {
+        hash ^= u64::from(byte);
+        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    hash
 }
 
 /// `a . b`, in index order.

@@ -74,6 +74,16 @@ const CONVERGED: f64 = 1e-9;
 /// Stages in a row without a fall that end the solve.
 const CALM_STAGES: usize = 10;
 
+/// Relative tolerance of the check that a file's progress is its set's.
+const PROGRESS_TOLERANCE: f64 = 1e-9;
+
+/// Which stages a round runs: `from` on (0 for a round's first solve), of round `round`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Stages {
+    pub(crate) round: usize,
+    pub(crate) from: usize,
+}
+
 /// The shared alpha-vector set over offsets, and the offset likelihoods.
 #[derive(Debug)]
 pub(crate) struct OffsetSets {
@@ -95,6 +105,28 @@ pub(crate) struct OffsetSets {
     /// For each robot cell, the alphas best at the last stage's points there (increasing
     /// indices): what a decision with `decision = "cell"` searches.
     by_cell: Vec<Vec<usize>>,
+    /// Where the last round's stages stand, what a solve of more stages goes on from.
+    progress: Progress,
+}
+
+/// Where a round's stages stand after its last stage: what a solve of more stages of the
+/// same round needs beyond the set to go on as if it had never stopped.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct Progress {
+    /// Each belief point's best alpha (its index in the set) and value, in point order: with
+    /// `backup = "cell"` the first value that improved on the stage before, which the set
+    /// alone does not give back.
+    pub(crate) bests: Vec<(usize, f64)>,
+    /// Stages in a row, at the end, that lowered no point's value by more than
+    /// [`CONVERGED`]; the solve stops at [`CALM_STAGES`].
+    pub(crate) calm: usize,
+}
+
+impl Progress {
+    /// Whether the stages stopped because the values converged.
+    pub(crate) fn converged(&self) -> bool {
+        self.calm >= CALM_STAGES
+    }
 }
 
 impl OffsetSets {
@@ -137,6 +169,7 @@ impl OffsetSets {
             outside: 0.0,
             initial: 0,
             by_cell: vec![Vec::new(); grid.len()],
+            progress: Progress::default(),
         };
         // Every robot cell's likelihood must be the table's, shifted.
         for at in grid.cells() {
@@ -195,21 +228,23 @@ impl OffsetSets {
         &self.likelihood
     }
 
-    /// What a solution file keeps: the alphas, concatenated, and the decisions' per-cell
-    /// lists (the rest is rebuilt from the model).
-    pub(crate) fn kept(&self) -> (&[f64], &[Vec<usize>]) {
-        (&self.alphas, &self.by_cell)
+    /// What a solution file keeps: the alphas, concatenated, the decisions' per-cell lists
+    /// and where the stages stand (the rest is rebuilt from the model).
+    pub(crate) fn kept(&self) -> (&[f64], &[Vec<usize>], &Progress) {
+        (&self.alphas, &self.by_cell, &self.progress)
     }
 
     /// The solved sets read back into these initial ones.
     ///
     /// # Errors
     /// Alphas that are not whole vectors over the offsets or do not begin with these
-    /// initial plans, or per-cell lists not one per robot cell of increasing alpha indices.
+    /// initial plans, per-cell lists not one per robot cell of increasing alpha indices, or
+    /// a progress naming an alpha beyond the set.
     pub(crate) fn restore(
         &mut self,
         alphas: Vec<f64>,
         by_cell: Vec<Vec<usize>>,
+        progress: Progress,
     ) -> Result<(), String> {
         let head = self.initial * self.len;
         if alphas.len() % self.len != 0 || alphas.len() < head {
@@ -238,8 +273,42 @@ impl OffsetSets {
                 self.grid.len()
             ));
         }
+        if progress.bests.iter().any(|&(i, _)| i >= count) {
+            return Err(format!(
+                "its points' best alphas are not all below the set's {count}"
+            ));
+        }
         self.alphas = alphas;
         self.by_cell = by_cell;
+        self.progress = progress;
+        Ok(())
+    }
+
+    /// Checks that the progress read from a file is that of these sets on `points`: one best
+    /// per point, each value the named alpha's at the point (to [`PROGRESS_TOLERANCE`]).
+    /// A stage ends when every point's value is at most its kept one, so a kept value below
+    /// what its alpha gives would never end it.
+    ///
+    /// # Errors
+    /// The first point whose kept value is not its alpha's, with both.
+    pub(crate) fn check_progress(&self, points: &[(usize, Vec<f64>)]) -> Result<(), String> {
+        let bests = &self.progress.bests;
+        if bests.len() != points.len() {
+            return Err(format!(
+                "its progress holds {} points' bests for {} belief points",
+                bests.len(),
+                points.len()
+            ));
+        }
+        for (k, ((x, b), &(i, kept))) in points.iter().zip(bests).enumerate() {
+            let alpha = &self.alphas[i * self.len..(i + 1) * self.len];
+            let value = self.dot_at(b, alpha, self.grid.cell(*x));
+            if (value - kept).abs() > PROGRESS_TOLERANCE * value.abs().max(1.0) {
+                return Err(format!(
+                    "its progress is not its set's: belief point {k} keeps the value {kept}, its alpha {i} gives {value}"
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -365,28 +434,43 @@ impl OffsetSets {
     }
 
     /// Perseus's stages on `points` (robot cell, normalised belief) until the values
-    /// converge or `params.stages` ran (drawing from `params.seed`'s streams); the mean value of the `firsts` points after each stage is
-    /// pushed onto `stage_values`. Returns the stages run.
+    /// converge or `params.stages` ran (drawing from `params.seed`'s streams); the mean
+    /// value of the `firsts` points after each stage is pushed onto `stage_values`. From
+    /// stage `at.from` on, where that is not 0, with the set and progress of a solve that
+    /// ran the stages before it on these points: the same stages to the bit as had it not
+    /// stopped. Returns the stages run.
     pub(crate) fn solve_round(
         &mut self,
         params: &PerseusParams,
-        round: usize,
+        at: Stages,
         motion: Motion,
         points: &[(usize, Vec<f64>)],
         firsts: &[usize],
         stage_values: &mut Vec<f64>,
     ) -> usize {
         let restrict = params.backup == Backup::Cell;
-        // Each point's best alpha of the set, its index and value.
-        let mut bests = self.bests(points, &self.alphas);
+        let round = at.round;
+        // Each point's best alpha of the set, its index and value (or, going on, the last
+        // stage's).
+        let (mut bests, mut calm) = if at.from == 0 {
+            (self.bests(points, &self.alphas), 0)
+        } else {
+            let progress = std::mem::take(&mut self.progress);
+            debug_assert_eq!(progress.bests.len(), points.len());
+            (progress.bests, progress.calm)
+        };
         let mut values: Vec<f64> = bests.iter().map(|&(_, v)| v).collect();
         // The initial plans stay in every stage's set, so that no belief is valued worse
         // than they value it (module docs).
         let initial = self.alphas[..self.initial * self.len].to_vec();
         let initial_bests = self.bests(points, &initial);
         let mut run = 0;
-        let mut calm = 0;
-        for stage in 0..params.stages {
+        let first = if calm < CALM_STAGES {
+            at.from
+        } else {
+            params.stages
+        };
+        for stage in first..params.stages {
             let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
             rng.set_stream((1 << 63) | ((round as u64) << 32) | stage as u64);
             // Perseus's stage over the backed-up alphas, as without the initial plans;
@@ -467,6 +551,7 @@ impl OffsetSets {
             }
         }
         self.by_cell = self.candidates(points, &bests);
+        self.progress = Progress { bests, calm };
         run
     }
 

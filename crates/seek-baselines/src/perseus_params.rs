@@ -103,7 +103,10 @@ pub struct PerseusParams {
     /// A file keeping the solve (relative to the working directory); default none. Read
     /// when it exists (solved with the same parameters for the same scenario, or refused
     /// with what differs), otherwise written after the solve; the decisions are the same
-    /// to the bit either way.
+    /// to the bit either way. A file of one round and fewer `stages`, all else the same,
+    /// is gone on from (the longer solve then written over it) or, where its values
+    /// converged within them, read as it stands: the same bits as one solve of all the
+    /// stages.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub solution: Option<PathBuf>,
 }

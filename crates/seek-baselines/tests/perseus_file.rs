@@ -1,10 +1,13 @@
 //! Perseus's solution files (`solution = "path"`): a read solve is the solved one to the
-//! bit, a file of other parameters or another scenario is refused by name, and a solve that
-//! cannot be written is not lost.
+//! bit, a solve of fewer stages goes on to the bits of one solve of them all, a file of
+//! other parameters or another scenario is refused by name, and a solve that cannot be
+//! written is not lost.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use base64::Engine;
+use base64::engine::general_purpose::STANDARD as BASE64;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use seek_baselines::{FirstMeasurement, PerseusBackup, PerseusFrame, PerseusParams};
@@ -174,14 +177,14 @@ fn a_file_of_other_parameters_or_another_scenario_is_refused_by_name() {
     };
     let err = refusal(
         PerseusParams {
-            stages: 41,
+            stages: 39,
             ..offset_frame(Some(&path))
         },
         &m,
         start,
     );
     assert!(
-        err.contains("stages = 40") && err.contains("stages = 41"),
+        err.contains("stages = 40") && err.contains("stages = 39"),
         "{err}"
     );
     let err = refusal(cell_frame(Some(&path)), &m, start);
@@ -241,7 +244,7 @@ fn a_file_of_other_parameters_or_another_scenario_is_refused_by_name() {
         start,
     );
     assert!(
-        err.contains("version 9") && err.contains("version 1"),
+        err.contains("version 9") && err.contains("version 2"),
         "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
@@ -276,6 +279,123 @@ fn a_path_with_nowhere_to_write_is_refused_and_a_failed_write_loses_nothing() {
     assert_eq!(
         vec![step],
         behaviour(&offset_frame(None), &m, start).unwrap().steps[..1]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn with_stages(stages: usize, params: PerseusParams) -> PerseusParams {
+    PerseusParams { stages, ..params }
+}
+
+#[test]
+fn a_solve_of_fewer_stages_goes_on_to_the_bits_of_one_solve_of_them_all() {
+    let m = model(5, 3, 1.0);
+    let start = m.grid().center();
+    let dir = folder("more");
+    let full_backup = |solution: Option<&Path>| PerseusParams {
+        backup: PerseusBackup::Full,
+        decision: PerseusBackup::Full,
+        ..offset_frame(solution)
+    };
+    let frames: [(&str, Params); 3] = [
+        ("cell", cell_frame),
+        ("offset", offset_frame),
+        ("offset, full backup", full_backup),
+    ];
+    for (frame, params) in frames {
+        let (short, long) = (6, 14);
+        let path = dir.join("going-on.json");
+        let solved = behaviour(&with_stages(long, params(None)), &m, start).unwrap();
+        // Every stage of the long solve ran, so the short one stopped before converging.
+        assert_eq!(solved.figures[3], long as u64, "{frame}");
+        behaviour(&with_stages(short, params(Some(&path))), &m, start).unwrap();
+        let went_on = behaviour(&with_stages(long, params(Some(&path))), &m, start).unwrap();
+        assert_eq!(went_on, solved, "{frame}");
+        // The file now holds the long solve, byte for byte as one written by it.
+        let after = std::fs::read(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        behaviour(&with_stages(long, params(Some(&path))), &m, start).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), after, "{frame}");
+        std::fs::remove_file(&path).unwrap();
+    }
+    // A file whose progress is not its set's (every point's best naming the first alpha)
+    // is refused, not gone on from: a stage would never end on it.
+    let path = dir.join("edited.json");
+    behaviour(&with_stages(6, offset_frame(Some(&path))), &m, start).unwrap();
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let progress = &mut json["sets"]["offset"]["progress"];
+    let best = BASE64.decode(progress["best"].as_str().unwrap()).unwrap();
+    assert!(best.iter().any(|&b| b != 0));
+    progress["best"] = BASE64.encode(vec![0; best.len()]).into();
+    std::fs::write(&path, json.to_string()).unwrap();
+    let err = behaviour(&with_stages(14, offset_frame(Some(&path))), &m, start).unwrap_err();
+    assert!(
+        err.contains("the solve of 6 stages to go on from: its progress is not its set's"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_converged_solve_serves_more_stages_and_an_older_file_or_two_rounds_are_refused() {
+    let m = model(5, 3, 1.0);
+    let start = m.grid().center();
+    let dir = folder("converged");
+    // A solve that converges before its stages: more stages read it as it stands (its
+    // edited figure shows that nothing was solved).
+    let path = dir.join("converged.json");
+    let converged = behaviour(&with_stages(5000, offset_frame(Some(&path))), &m, start).unwrap();
+    assert!(converged.figures[3] < 5000, "{:?}", converged.figures);
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!(json["converged"], true);
+    json["start_value"] = "1234.5".into();
+    std::fs::write(&path, json.to_string()).unwrap();
+    let read = behaviour(&with_stages(9000, offset_frame(Some(&path))), &m, start).unwrap();
+    assert_eq!(f64::from_bits(read.figures[0]), 1234.5);
+    // A file of the first version (no progress kept): read for its own stages, refused for
+    // more.
+    let path = dir.join("first-version.json");
+    behaviour(&with_stages(6, offset_frame(Some(&path))), &m, start).unwrap();
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    json["version"] = 1.into();
+    let fields = json.as_object_mut().unwrap();
+    fields.remove("converged");
+    fields.remove("points_hash");
+    json["sets"]["offset"]
+        .as_object_mut()
+        .unwrap()
+        .remove("progress");
+    std::fs::write(&path, json.to_string()).unwrap();
+    assert_eq!(
+        behaviour(&with_stages(6, offset_frame(Some(&path))), &m, start).unwrap(),
+        behaviour(&with_stages(6, offset_frame(None)), &m, start).unwrap()
+    );
+    let err = behaviour(&with_stages(7, offset_frame(Some(&path))), &m, start).unwrap_err();
+    assert!(
+        err.contains("stages = 6 by an older version") && err.contains("stages = 7"),
+        "{err}"
+    );
+    // Two rounds: the first round's stages shape the second's points.
+    let two = |stages, path: &Path| PerseusParams {
+        rounds: 2,
+        episodes: 10,
+        ..with_stages(stages, offset_frame(Some(path)))
+    };
+    let path = dir.join("two.json");
+    behaviour(&two(6, &path), &m, start).unwrap();
+    let err = behaviour(&two(7, &path), &m, start).unwrap_err();
+    assert!(
+        err.contains("stages = 6, this policy has stages = 7; only a solve of one round"),
+        "{err}"
+    );
+    // Fewer stages than the file's: refused as before.
+    let err = behaviour(&two(5, &path), &m, start).unwrap_err();
+    assert!(
+        err.contains("stages = 6, this policy has stages = 5 ("),
+        "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -5,7 +5,10 @@
 //! (grid, start, detection, outcomes, and an FNV-1a hash of the likelihood table's bits),
 //! the solve's figures, and the alpha vectors as little-endian doubles in base64 (one
 //! string per robot cell in the cell frame, one for the shared set in the offset frame,
-//! with the decisions' per-cell lists). Scalars are written as Rust prints a double
+//! with the decisions' per-cell lists), and from version 2 where the stages stand (whether
+//! the values converged, a hash of the belief points and, in the offset frame, each
+//! point's best alpha and value and the calm stages at the end), from which a policy of
+//! more stages goes on. Scalars are written as Rust prints a double
 //! (the shortest text that reads back to the same bits) and read back with Rust's
 //! correctly rounded parser, so a read solution is the solved one to the bit, and every
 //! decision on it the same. The tables and initial plans are rebuilt from the model, as
@@ -20,14 +23,16 @@ use serde::{Deserialize, Serialize};
 
 use seek_policy::SearchState;
 
-use super::Solution;
+use super::{Solution, fnv1a};
 use crate::PerseusParams;
+use crate::perseus_offset::Progress;
 
 /// The `format` field of every solution file.
 const FORMAT: &str = "seek-perseus-solution";
 
-/// The layout's version; a file of another is refused.
-const VERSION: u32 = 1;
+/// The layout's version; a file of another is refused, but for version 1 (before the
+/// solve's progress was kept), which is read as it stands and cannot be gone on from.
+const VERSION: u32 = 2;
 
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -46,6 +51,12 @@ struct SolutionFile {
     stages: usize,
     start_value: String,
     stage_values: Vec<String>,
+    /// Whether the stages stopped because the values converged (from version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    converged: Option<bool>,
+    /// FNV-1a (64 bits) of the belief points' cells and bits, 16 hex digits (from version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    points_hash: Option<String>,
     sets: Sets,
 }
 
@@ -59,20 +70,44 @@ enum Sets {
     Offset {
         alphas: String,
         by_cell: Vec<Vec<usize>>,
+        /// Where the stages stand (from version 2).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        progress: Option<ProgressFile>,
     },
 }
 
-/// Reads the solution at `path` for `params` and the scenario of `state`.
+/// [`Progress`] in the file: each point's best alpha (little-endian `u32`s in base64) and
+/// value (doubles), and the calm stages at the end.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProgressFile {
+    best: String,
+    value: String,
+    calm: usize,
+}
+
+/// What a solution file holds for a policy.
+pub(crate) enum Kept {
+    /// The policy's solution.
+    Whole(Solution),
+    /// A solve of fewer stages of one round, to go on from (the policy asks for more).
+    Fewer(Solution),
+}
+
+/// Reads the solution at `path` for `params` and the scenario of `state`: the policy's
+/// own, or one of fewer stages of one round to go on from (a solve that converged within
+/// them is the policy's own: more stages would stop where it did).
 ///
 /// # Errors
 /// A file that cannot be read or is not a solution file of this version, one solved with
-/// other parameters (the first that differs named, with both values) or for another
-/// scenario; every message starts with the key and the path.
+/// other parameters (the first that differs named, with both values; more stages than the
+/// policy's, or fewer with more than one round or in a file that keeps no progress) or for
+/// another scenario; every message starts with the key and the path.
 pub(crate) fn read(
     path: &Path,
     params: &PerseusParams,
     state: &SearchState<'_>,
-) -> Result<Solution, String> {
+) -> Result<Kept, String> {
     let at = |what: String| {
         format!(
             "perseus: solution = {:?}: {what}",
@@ -82,15 +117,37 @@ pub(crate) fn read(
     let text = std::fs::read_to_string(path).map_err(|e| at(format!("cannot be read: {e}")))?;
     let file: SolutionFile = serde_json::from_str(&text)
         .map_err(|e| at(format!("is not a Perseus solution file: {e}")))?;
-    if file.format != FORMAT || file.version != VERSION {
+    if file.format != FORMAT || !(1..=VERSION).contains(&file.version) {
         return Err(at(format!(
             "is a {:?} file of version {}, not a {FORMAT:?} file of version {VERSION}",
             file.format, file.version
         )));
     }
-    if let Some((key, was, is)) = first_difference(&file.params, params) {
+    // Fewer stages of one round, all else the same: a solve to go on from.
+    let fewer = file.params.stages < params.stages
+        && params.rounds == 1
+        && first_difference(
+            &PerseusParams {
+                stages: params.stages,
+                ..file.params.clone()
+            },
+            params,
+        )
+        .is_none();
+    if fewer && file.version < 2 {
         return Err(at(format!(
-            "was solved with {key} = {was}, this policy has {key} = {is} (remove the file to solve again, or name another)"
+            "was solved with stages = {} by an older version, whose files keep nothing to go on from to this policy's stages = {} (remove the file to solve again, or name another)",
+            file.params.stages, params.stages
+        )));
+    }
+    if let Some((key, was, is)) = first_difference(&file.params, params).filter(|_| !fewer) {
+        let why = if key == "stages" && params.rounds > 1 && params.stages > file.params.stages {
+            "; only a solve of one round goes on to more stages"
+        } else {
+            ""
+        };
+        return Err(at(format!(
+            "was solved with {key} = {was}, this policy has {key} = {is}{why} (remove the file to solve again, or name another)"
         )));
     }
     let mut solution = Solution::unsolved(params, state).map_err(at)?;
@@ -126,6 +183,11 @@ pub(crate) fn read(
     };
     solution.belief_points = file.belief_points;
     solution.stages = file.stages;
+    solution.converged = file.converged.unwrap_or(false);
+    if let Some(hash) = &file.points_hash {
+        solution.points_hash = u64::from_str_radix(hash, 16)
+            .map_err(|e| at(format!("holds {hash:?} where a hash belongs: {e}")))?;
+    }
     solution.start_value = number(&file.start_value)?;
     solution.stage_values = file
         .stage_values
@@ -154,13 +216,52 @@ pub(crate) fn read(
                 .collect::<Result<_, _>>()
                 .map_err(at)?;
         }
-        (Sets::Offset { alphas, by_cell }, Some(sets)) => {
-            sets.restore(doubles(&alphas).map_err(at)?, by_cell)
+        (
+            Sets::Offset {
+                alphas,
+                by_cell,
+                progress,
+            },
+            Some(sets),
+        ) => {
+            let progress = match progress {
+                Some(p) => progress_of(&p, file.belief_points).map_err(at)?,
+                None => Progress::default(),
+            };
+            sets.restore(doubles(&alphas).map_err(at)?, by_cell, progress)
                 .map_err(at)?;
         }
         _ => unreachable!("the frame is one of the parameters compared"),
     }
-    Ok(solution)
+    Ok(if fewer && !solution.converged() {
+        Kept::Fewer(solution)
+    } else {
+        Kept::Whole(solution)
+    })
+}
+
+/// The file's progress, one best alpha and value per belief point.
+fn progress_of(file: &ProgressFile, points: usize) -> Result<Progress, String> {
+    let best = BASE64
+        .decode(&file.best)
+        .map_err(|e| format!("its points' best alphas are not base64: {e}"))?;
+    let value = doubles(&file.value)?;
+    if best.len() != 4 * points || value.len() != points {
+        return Err(format!(
+            "its progress holds {} best alphas and {} values for {points} belief points",
+            best.len() / 4,
+            value.len()
+        ));
+    }
+    let bests = best
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes(c.try_into().expect("chunks of 4")) as usize)
+        .zip(value)
+        .collect();
+    Ok(Progress {
+        bests,
+        calm: file.calm,
+    })
 }
 
 /// Writes `solution`, solved with `params`, to `path`: to a temporary file beside it, then
@@ -184,10 +285,21 @@ pub(crate) fn write(
             alphas: solution.alphas.iter().map(|a| base64(a)).collect(),
         },
         Some(sets) => {
-            let (alphas, by_cell) = sets.kept();
+            let (alphas, by_cell, progress) = sets.kept();
+            let best: Vec<u8> = progress
+                .bests
+                .iter()
+                .flat_map(|&(i, _)| (i as u32).to_le_bytes())
+                .collect();
+            let value: Vec<f64> = progress.bests.iter().map(|&(_, v)| v).collect();
             Sets::Offset {
                 alphas: base64(alphas),
                 by_cell: by_cell.to_vec(),
+                progress: Some(ProgressFile {
+                    best: BASE64.encode(best),
+                    value: base64(&value),
+                    calm: progress.calm,
+                }),
             }
         }
     };
@@ -207,6 +319,8 @@ pub(crate) fn write(
         stages: solution.stages,
         start_value: solution.start_value.to_string(),
         stage_values: solution.stage_values.iter().map(f64::to_string).collect(),
+        converged: Some(solution.converged()),
+        points_hash: Some(format!("{:016x}", solution.points_hash)),
         sets,
     };
     let name = path
@@ -274,11 +388,7 @@ fn likelihood_hash(solution: &Solution) -> String {
         Some(sets) => sets.likelihood(),
         None => &solution.likelihood,
     };
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    for byte in table.iter().flat_map(|v| v.to_bits().to_le_bytes()) {
-        hash ^= u64::from(byte);
-        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
-    }
+    let hash = fnv1a(table.iter().flat_map(|v| v.to_bits().to_le_bytes()));
     format!("{hash:016x}")
 }
 
