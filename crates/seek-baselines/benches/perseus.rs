@@ -1,7 +1,7 @@
 //! One Perseus decision in the offset frame on OTTO's isotropic-19 case, five steps into an
 //! episode, with the whole solved set searched (`decision = "full"`) and with each
 //! successor's plans searched among the alphas best at its cell's points (`decision =
-//! "cell"`). The solve (one round of 200 simulated searches, 40 restricted stages: a
+//! "cell"`), and the first step of the best plan (`decision = "plan"`). The solve (one round of 200 simulated searches, 40 restricted stages: a
 //! smaller set than the results' 150 stages of 1,000) runs before the timing. Results are in
 //! `docs/performance.md`.
 
@@ -11,7 +11,9 @@ use std::sync::Arc;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
-use seek_baselines::{FirstMeasurement, PerseusBackup, PerseusFrame, PerseusParams};
+use seek_baselines::{
+    FirstMeasurement, PerseusBackup, PerseusDecision, PerseusFrame, PerseusParams,
+};
 use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
 use seek_field::{PlumeParams, TruncatedSensor};
@@ -40,7 +42,11 @@ fn perseus_decision(c: &mut Criterion) {
         pi.update(&model, robot, z).unwrap();
     }
     let mut group = c.benchmark_group("perseus-decision/isotropic-19");
-    for (name, decision) in [("full", PerseusBackup::Full), ("cell", PerseusBackup::Cell)] {
+    for (name, decision) in [
+        ("full", PerseusDecision::Full),
+        ("cell", PerseusDecision::Cell),
+        ("plan", PerseusDecision::Plan),
+    ] {
         let policy = PerseusParams {
             episodes: 200,
             rounds: 1,

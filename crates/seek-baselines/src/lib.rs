@@ -15,7 +15,7 @@
 //! | `thompson` | [`Thompson`] | is first on a shortest path to a source drawn from `pi` |
 //! | `random-walk` | [`RandomWalk`] | is drawn uniformly |
 //! | `tree-search` | [`TreeSearch`] | minimises the expected steps left of an expectimax over moves and outcomes, `depth` moves deep, with a space-aware leaf value |
-//! | `perseus` | [`Perseus`] | minimises `1 + sum_z w_z V(x', b_z)`, `V` the value sets of a point-based value iteration solved on the first decision, one set per robot cell (grids up to [`PERSEUS_MAX_CELLS`] cells) or, with `frame = "offset"`, one over the source's offset from the robot (up to [`PERSEUS_MAX_OFFSET_CELLS`]) |
+//! | `perseus` | [`Perseus`] | minimises `1 + sum_z w_z V(x', b_z)`, `V` the value sets of a point-based value iteration solved on the first decision, one set per robot cell (grids up to [`PERSEUS_MAX_CELLS`] cells) or, with `frame = "offset"`, one over the source's offset from the robot (up to [`PERSEUS_MAX_OFFSET_CELLS`]); with `decision = "plan"`, the first step of the best plan of the sets |
 //!
 //! `p_end = detection * pi(x')` is the chance of finding the source on arrival; `p_hat` and
 //! the updated beliefs are taken on the belief conditioned on not finding it there, as in
@@ -105,7 +105,7 @@ pub use expected_rate::{ExpectedRate, ExpectedRateParams};
 pub use infotaxis::{Infotaxis, InfotaxisParams};
 pub use lookahead::{Forecast, Lookahead, OutcomeForecast};
 pub use perseus::{
-    Backup as PerseusBackup, FirstMeasurement, Frame as PerseusFrame,
+    Backup as PerseusBackup, Decision as PerseusDecision, FirstMeasurement, Frame as PerseusFrame,
     MAX_CELLS as PERSEUS_MAX_CELLS, MAX_OFFSET_CELLS as PERSEUS_MAX_OFFSET_CELLS, Perseus,
     PerseusParams, Solution as PerseusSolution,
 };

@@ -1,6 +1,6 @@
 //! `perseus`: a point-based value iteration of the search's Bellman equation (Perseus,
 //! Spaan & Vlassis, JAIR 2005), solved once per scenario on beliefs the search reaches and
-//! then used one step ahead.
+//! then used one step ahead (or, with `decision = "plan"`, followed plan by plan).
 //!
 //! The search is a POMDP whose cost is the number of steps: with the robot in cell `x` and
 //! the belief `b` over the source (the robot's cell is observed, only the source is hidden),
@@ -54,6 +54,14 @@
 //! plan among the alphas best at the points of its cell only, not the whole set, and
 //! `decision = "cell"` searches a decision's the same way, among the alphas best at the
 //! last stage's points of each successor's cell.
+//!
+//! With `decision = "plan"`, in either frame, a decision takes the first step of the best
+//! plan at the belief, `argmin_i b . alpha_i` (point-based value iteration's own policy, an
+//! alpha's action the first step of its plan) instead of looking one step ahead on the
+//! sets; in the offset frame, of the best plan whose first step stays on the grid at the
+//! robot's cell. The step is read from the alpha: with detection 1 a plan costs exactly 1
+//! at the cell it steps to (found there) and at least 2 at every other successor, so the
+//! rule needs `scenario.detection = 1` and refuses any other before the solve.
 
 use std::sync::{Arc, OnceLock};
 
@@ -67,9 +75,9 @@ use seek_policy::{Plan, Policy, SearchState};
 mod file;
 
 use crate::SpaceAwareInfotaxis;
-use crate::choice::best_step;
+use crate::choice::{best_step, one_step};
 use crate::perseus_offset::{OffsetSets, Stages};
-pub use crate::perseus_params::{Backup, FirstMeasurement, Frame, PerseusParams};
+pub use crate::perseus_params::{Backup, Decision, FirstMeasurement, Frame, PerseusParams};
 use crate::perseus_points::{Guide, collect_beliefs, normalised};
 
 /// The largest grid the solver takes (cells): the likelihood table of a 40 x 40 grid with
@@ -125,6 +133,12 @@ impl Perseus {
     /// the failure said on the standard error: a run does not lose it for want of a file.
     fn solve_or_read(&self, state: &SearchState<'_>) -> Result<Solution, String> {
         let params = &self.params;
+        if params.decision == Decision::Plan && state.detection != 1.0 {
+            return Err(format!(
+                "perseus: decision = \"plan\" reads each plan's first step from its value, which needs scenario.detection = 1; this one's {}",
+                state.detection
+            ));
+        }
         let Some(path) = &params.solution else {
             return Solution::solve(params, state);
         };
@@ -372,19 +386,27 @@ impl Solution {
         }
     }
 
-    /// The one-step decision on the sets at `state` (the policy's rule).
+    /// The decision on the sets at `state` (the policy's rule): one step ahead, or with
+    /// `decision = "plan"` the first step of the best plan.
     pub(crate) fn decide(
         &self,
         state: &SearchState<'_>,
         tie_tolerance: f64,
-        decision: Backup,
+        decision: Decision,
     ) -> seek_policy::Result<Plan> {
         let b = normalised(state.posterior);
         let grid = state.model.grid();
+        if decision == Decision::Plan {
+            let (next, value) = match &self.offset {
+                Some(sets) => sets.plan_step(state.robot, &b, state.motion),
+                None => self.plan_step(grid.index(state.robot), &b, state.motion),
+            };
+            return Ok(one_step(next, Some(value)));
+        }
         let mut w = vec![0.0; grid.len()];
         best_step(state, tie_tolerance, 1.0, |cells| {
             Ok(match &self.offset {
-                Some(sets) => sets.step_values(cells, &b, decision),
+                Some(sets) => sets.step_values(cells, &b, decision.searched()),
                 None => cells
                     .iter()
                     .map(|&c| self.step_value(grid.index(c), &b, &mut w))
@@ -459,6 +481,23 @@ impl Solution {
     fn lik(&self, z: usize, at: usize) -> &[f64] {
         let n = self.grid.len();
         &self.likelihood[(z * n + at) * n..(z * n + at + 1) * n]
+    }
+
+    /// The first step of the best plan of cell `x`'s set at the belief `b`, and its value
+    /// `b . alpha`: the successor where the plan's alpha is least, 1 exactly (the source
+    /// found there on the first step, detection 1; every other successor costs at least 2,
+    /// the first step and one more).
+    fn plan_step(&self, x: usize, b: &[f64], motion: Motion) -> (Cell, f64) {
+        let (i, value) = self.argmin(x, b);
+        let n = self.grid.len();
+        let alpha = &self.alphas[x][i * n..(i + 1) * n];
+        let next = motion
+            .successors(self.grid, self.grid.cell(x))
+            .map(|(_, c)| c)
+            .min_by(|a, c| alpha[self.grid.index(*a)].total_cmp(&alpha[self.grid.index(*c)]))
+            .expect("every cell has a successor");
+        debug_assert_eq!(alpha[self.grid.index(next)], 1.0);
+        (next, value)
     }
 
     /// The index and value `w . alpha` of the best alpha of cell `x` for the weights `w`.

@@ -62,6 +62,39 @@ impl Backup {
     }
 }
 
+/// How a decision picks its step (`decision`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Decision {
+    /// One step ahead on the sets, `min_x' [1 + sum_z w_z V(x', b_z)]`, each successor's
+    /// plans searched in the whole set.
+    #[default]
+    Full,
+    /// One step ahead, each successor's plans searched among the alphas best at the last
+    /// stage's points of its cell (offset frame only), as `backup = "cell"` searches them.
+    Cell,
+    /// The first step of the best plan at the belief, `argmin_i b . alpha_i` (the policy
+    /// of point-based value iteration, each alpha carrying its action): in the offset
+    /// frame the best of the plans whose first step stays on the grid at the robot's cell.
+    /// The step is read from the plan's value (1 exactly at the cell it steps to, at least
+    /// 2 at every other), so it needs `scenario.detection = 1`.
+    Plan,
+}
+
+impl Decision {
+    fn is_full(&self) -> bool {
+        *self == Self::Full
+    }
+
+    /// The alphas a one-step decision searches for each successor (`Plan` searches none).
+    pub(crate) fn searched(self) -> Backup {
+        match self {
+            Self::Cell => Backup::Cell,
+            Self::Full | Self::Plan => Backup::Full,
+        }
+    }
+}
+
 /// Parameters of [`Perseus`] (`kind = "perseus"`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -90,11 +123,13 @@ pub struct PerseusParams {
     /// `"full"`.
     #[serde(skip_serializing_if = "Backup::is_full")]
     pub backup: Backup,
-    /// The alphas a decision searches for each successor, `"full"` or `"cell"` (the
-    /// alphas best at the last stage's points of the successor's cell, as `backup =
-    /// "cell"` searches them; offset frame only); default `"full"`.
-    #[serde(skip_serializing_if = "Backup::is_full")]
-    pub decision: Backup,
+    /// How a decision picks its step: `"full"`, one step ahead with each successor's
+    /// plans searched in the whole set; `"cell"`, among the alphas best at the last
+    /// stage's points of the successor's cell, as `backup = "cell"` searches them (offset
+    /// frame only); or `"plan"`, the first step of the best plan at the belief (needs
+    /// `scenario.detection = 1`); default `"full"`.
+    #[serde(skip_serializing_if = "Decision::is_full")]
+    pub decision: Decision,
     /// Seed of the simulated searches and of Perseus' draws; default `0`.
     pub seed: u64,
     /// Relative tolerance under which two candidates' values tie (the crate's tie rule);
@@ -122,7 +157,7 @@ impl Default for PerseusParams {
             first_measurement: FirstMeasurement::Any,
             frame: Frame::Cell,
             backup: Backup::Full,
-            decision: Backup::Full,
+            decision: Decision::Full,
             seed: 0,
             tie_tolerance: DEFAULT_TIE_TOLERANCE,
             solution: None,
@@ -193,7 +228,7 @@ impl PerseusParams {
                 "needs frame = \"offset\" (the cell frame's sets are one per cell already)",
             ));
         }
-        if self.decision == Backup::Cell && self.frame != Frame::Offset {
+        if self.decision == Decision::Cell && self.frame != Frame::Offset {
             return Err(ParamError::new(
                 "decision",
                 "\"cell\"",

@@ -9,7 +9,7 @@ use seek_core::{Cell, VisitCounts};
 use seek_policy::{Policy, SearchState};
 
 use crate::SpaceAwareInfotaxis;
-use crate::perseus::{Backup, FirstMeasurement, PerseusParams, Solution};
+use crate::perseus::{Decision, FirstMeasurement, PerseusParams, Solution};
 
 /// The belief points of the simulated searches (the `perseus` module's docs): `(robot cell index, belief)`,
 /// and the indices of each search's first point.
@@ -72,7 +72,7 @@ pub(crate) enum Guide<'a> {
     /// The first round's: space-aware infotaxis.
     Infotaxis(SpaceAwareInfotaxis),
     /// Later rounds': the solution so far, with its tie tolerance and decision rule.
-    Solution(&'a Solution, f64, Backup),
+    Solution(&'a Solution, f64, Decision),
 }
 
 /// An outcome `>= from` drawn from `p` renormalised to those outcomes.

@@ -6,8 +6,8 @@ use std::sync::Arc;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use seek_baselines::{
-    FirstMeasurement, PerseusBackup, PerseusFrame, PerseusParams, SpaceAwareInfotaxisParams,
-    TreeSearchParams,
+    FirstMeasurement, PerseusBackup, PerseusDecision, PerseusFrame, PerseusParams,
+    SpaceAwareInfotaxisParams, TreeSearchParams,
 };
 use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
@@ -286,6 +286,17 @@ fn bad_parameters_name_the_key_and_the_value() {
             toml::from_str(&format!("{key} = \"cell\"\nframe = \"offset\"")).unwrap();
         assert_eq!(p.clone().validate().map(|_| ()), Ok(()), "{key}");
     }
+    // Following the best plan is a decision, in either frame, not a backup.
+    let err = toml::from_str::<PerseusParams>("backup = \"plan\"")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("plan") && err.contains("full"), "{err}");
+    for frame in ["cell", "offset"] {
+        let p: PerseusParams =
+            toml::from_str(&format!("decision = \"plan\"\nframe = \"{frame}\"")).unwrap();
+        assert_eq!(p.decision, PerseusDecision::Plan);
+        assert_eq!(p.validate().map(|_| ()), Ok(()), "{frame}");
+    }
 }
 
 /// After either first measurement, the start's value solved with `params` is the
@@ -476,7 +487,7 @@ fn restricted_decisions_follow_the_optimal_policy_on_a_small_grid() {
     let visits = VisitCounts::new(m.grid());
     let restricted = |stages| {
         PerseusParams {
-            decision: PerseusBackup::Cell,
+            decision: PerseusDecision::Cell,
             stages,
             ..offset_cell(400)
         }
@@ -499,4 +510,77 @@ fn restricted_decisions_follow_the_optimal_policy_on_a_small_grid() {
         companion_gap = companion_gap.max(by_one - exact);
     }
     assert!(companion_gap > 1e-3, "one stage within {companion_gap}");
+}
+
+#[test]
+fn following_the_best_plan_is_the_optimal_policy_on_a_small_grid() {
+    // `decision = "plan"` takes the first step of the best alpha at the belief: on 3 x 2
+    // with the points of 400 searches, in either frame, following it through every
+    // outcome costs the optimum's expected steps.
+    let m = model(3, 2, 2);
+    let visits = VisitCounts::new(m.grid());
+    for base in [params(400), offset(400), offset_cell(400)] {
+        let plan = |stages| {
+            PerseusParams {
+                decision: PerseusDecision::Plan,
+                stages,
+                ..base.clone()
+            }
+            .validate()
+            .unwrap()
+        };
+        let (solved, one_stage) = (plan(200), plan(1));
+        let mut companion_gap: f64 = 0.0;
+        for z0 in 0..2 {
+            let (pi, at) = start(&m, z0);
+            let exact = optimum(&m, &pi, at, 9);
+            let by_solved = expected_steps(&solved, &m, (&pi, at, &visits), 0, 9);
+            assert!(
+                (by_solved - exact).abs() <= 1e-9,
+                "{:?}, z0 = {z0}: {by_solved} against the optimum {exact}",
+                base.frame
+            );
+            // The companion: after one stage of backups the best plans cost more.
+            let by_one = expected_steps(&one_stage, &m, (&pi, at, &visits), 0, 9);
+            assert!(by_one >= exact - 1e-9, "z0 = {z0}: {by_one} below {exact}");
+            companion_gap = companion_gap.max(by_one - exact);
+        }
+        assert!(
+            companion_gap > 1e-3,
+            "{:?}: one stage within {companion_gap}",
+            base.frame
+        );
+    }
+}
+
+#[test]
+fn following_the_best_plan_needs_a_certain_detection_and_says_so_before_the_solve() {
+    let m = model(3, 2, 2);
+    let visits = VisitCounts::new(m.grid());
+    let (pi, at) = start(&m, 1);
+    let state = SearchState::new(&m, MOTION, &pi, at, &visits)
+        .unwrap()
+        .with_detection(0.5);
+    let policy = PerseusParams {
+        decision: PerseusDecision::Plan,
+        ..params(400)
+    }
+    .validate()
+    .unwrap();
+    let err = policy
+        .plan(&state, &mut Pcg64Mcg::seed_from_u64(0))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("decision = \"plan\"")
+            && err.contains("needs scenario.detection = 1; this one's 0.5"),
+        "{err}"
+    );
+    // The one-step decisions take it.
+    let one_step = params(1).validate().unwrap();
+    assert!(
+        one_step
+            .plan(&state, &mut Pcg64Mcg::seed_from_u64(0))
+            .is_ok()
+    );
 }

@@ -10,7 +10,9 @@ use base64::Engine;
 use base64::engine::general_purpose::STANDARD as BASE64;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
-use seek_baselines::{FirstMeasurement, PerseusBackup, PerseusFrame, PerseusParams};
+use seek_baselines::{
+    FirstMeasurement, PerseusBackup, PerseusDecision, PerseusFrame, PerseusParams,
+};
 use seek_bayes::{ObservationModel, Posterior};
 use seek_core::{Cell, Connectivity, Motion, VisitCounts};
 use seek_field::{PlumeParams, TruncatedSensor};
@@ -51,7 +53,7 @@ fn offset_frame(solution: Option<&Path>) -> PerseusParams {
     PerseusParams {
         frame: PerseusFrame::Offset,
         backup: PerseusBackup::Cell,
-        decision: PerseusBackup::Cell,
+        decision: PerseusDecision::Cell,
         ..cell_frame(solution)
     }
 }
@@ -196,7 +198,7 @@ fn a_file_of_other_parameters_or_another_scenario_is_refused_by_name() {
     // either rule, a two-round file only its own.
     behaviour(
         &PerseusParams {
-            decision: PerseusBackup::Full,
+            decision: PerseusDecision::Full,
             ..offset_frame(Some(&path))
         },
         &m,
@@ -210,11 +212,11 @@ fn a_file_of_other_parameters_or_another_scenario_is_refused_by_name() {
         episodes: 10,
         ..offset_frame(Some(&two))
     };
-    behaviour(&two_rounds(PerseusBackup::Cell), &m, start).unwrap();
+    behaviour(&two_rounds(PerseusDecision::Cell), &m, start).unwrap();
     let err = refusal(
         PerseusParams {
             solution: Some(path.with_file_name("two.json")),
-            ..two_rounds(PerseusBackup::Full)
+            ..two_rounds(PerseusDecision::Full)
         },
         &m,
         start,
@@ -238,7 +240,7 @@ fn a_file_of_other_parameters_or_another_scenario_is_refused_by_name() {
     let err = refusal(
         PerseusParams {
             solution: Some(path.clone()),
-            ..two_rounds(PerseusBackup::Cell)
+            ..two_rounds(PerseusDecision::Cell)
         },
         &m,
         start,
@@ -294,7 +296,7 @@ fn a_solve_of_fewer_stages_goes_on_to_the_bits_of_one_solve_of_them_all() {
     let dir = folder("more");
     let full_backup = |solution: Option<&Path>| PerseusParams {
         backup: PerseusBackup::Full,
-        decision: PerseusBackup::Full,
+        decision: PerseusDecision::Full,
         ..offset_frame(solution)
     };
     let frames: [(&str, Params); 3] = [

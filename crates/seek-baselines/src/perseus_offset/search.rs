@@ -1,11 +1,11 @@
 //! The offset frame's searches of a set: each query's best alpha, and an alpha's values at
 //! belief points, in blocks that stay in cache and in seek-bayes' SIMD engine, with the
-//! same bits as the plain loops.
+//! same bits as the plain loops; and the best plan a decision follows.
 
 use pulp::{Simd, WithSimd};
 
 use seek_bayes::internal::Engine;
-use seek_core::Cell;
+use seek_core::{Cell, Motion, Move};
 
 use super::{OffsetSets, row_start};
 use crate::perseus::in_parallel;
@@ -29,6 +29,45 @@ impl OffsetSets {
             sum += dot(&w[y * gw..(y + 1) * gw], &alpha[base..base + gw]);
         }
         sum
+    }
+
+    /// The first step of the best plan at the belief `b` with the robot at `x`, and its
+    /// value `b . alpha`: the best of the set if its first step stays on the grid at `x`,
+    /// else the best of the plans whose first step does (a plan learned at another cell
+    /// may step off the grid here). A plan's first step is the move whose offset the
+    /// alpha values least, 1 exactly (the source found there on the first step, detection
+    /// 1; every other move costs at least 2, the first step and one more).
+    pub(crate) fn plan_step(&self, x: Cell, b: &[f64], motion: Motion) -> (Cell, f64) {
+        let (i, value) = self.best_of_set(&[(x, b)], &self.alphas, 0)[0];
+        if let Some(next) = self.first_step(i, motion).apply(self.grid, x) {
+            return (next, value);
+        }
+        let legal: Vec<usize> = (0..self.alpha_count())
+            .filter(|&i| self.first_step(i, motion).apply(self.grid, x).is_some())
+            .collect();
+        let (i, value) = self.best_among(b, x, &legal);
+        let next = self
+            .first_step(i, motion)
+            .apply(self.grid, x)
+            .expect("the initial plans step every way");
+        (next, value)
+    }
+
+    /// The first move of alpha `i`'s plan (see [`OffsetSets::plan_step`]).
+    pub(super) fn first_step(&self, i: usize, motion: Motion) -> Move {
+        let (gw, gh) = (self.grid.width() as isize, self.grid.height() as isize);
+        let alpha = &self.alphas[i * self.len..(i + 1) * self.len];
+        let at = |m: &Move| {
+            let (dx, dy) = (isize::from(m.dx), isize::from(m.dy));
+            alpha[((dy + gh - 1) * self.ow as isize + dx + gw - 1) as usize]
+        };
+        let first = *motion
+            .moves()
+            .iter()
+            .min_by(|a, b| at(a).total_cmp(&at(b)))
+            .expect("a motion has moves");
+        debug_assert_eq!(at(&first), 1.0);
+        first
     }
 
     /// The index and value of the set's best alpha for the weights `w` at robot `x`.

@@ -152,3 +152,115 @@ fn the_search_in_blocks_finds_what_a_search_query_by_query_finds() {
     let found = sets.best_of_set(&refs, &with_last, 0);
     assert!(found.iter().all(|&(i, _)| i == count), "{found:?}");
 }
+
+#[test]
+fn a_plans_first_step_is_the_step_its_backup_took_and_a_decision_keeps_to_the_grid() {
+    use std::sync::Arc;
+    let grid = Grid::new(5, 5).unwrap();
+    let model = ObservationModel::new(
+        grid,
+        Arc::new(
+            seek_field::PlumeParams::isotropic(1.0, 1.0, 1.0)
+                .validate()
+                .unwrap(),
+        ),
+        Arc::new(seek_field::TruncatedSensor::new(1.0, 3).unwrap()),
+    )
+    .unwrap();
+    let motion = Motion::new(seek_core::Connectivity::Four, false);
+    let mut sets = OffsetSets::new(&model, 1.0).unwrap();
+    let len = sets.len;
+    // The initial plans' first steps, by their construction: towards their offset along
+    // x, then y; the spiral's first step (+x) for the offset 0.
+    let (w, h) = (5_isize, 5_isize);
+    let mut steps: Vec<(isize, isize)> = Vec::new();
+    for cy in (-(h - 1)..h).filter(|c| c % 2 == 0) {
+        for cx in (-(w - 1)..w).filter(|c| c % 2 == 0) {
+            steps.push(match (cx.signum(), cy.signum()) {
+                (0, 0) => (1, 0),
+                (0, sy) => (0, sy),
+                (sx, _) => (sx, 0),
+            });
+        }
+    }
+    assert_eq!(steps.len(), sets.alpha_count());
+    let mut state: u64 = 11;
+    let mut belief = |robot: Cell| -> Vec<f64> {
+        let mut b: Vec<f64> = (0..grid.len())
+            .map(|_| {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1);
+                ((state >> 33) % 1000) as f64 + 1.0
+            })
+            .collect();
+        b[grid.index(robot)] = 0.0;
+        let sum: f64 = b.iter().sum();
+        b.iter().map(|v| v / sum).collect()
+    };
+    // Backups at beliefs all over the grid; each one's step, found apart from the backup
+    // as the successor of least one-step value, is the first step read from its alpha.
+    for k in 0..60 {
+        let x = Cell::new(k % 5, (k / 5 + 2 * k) % 5);
+        let b = belief(x);
+        let alpha = sets.backup(x, &b, motion, None);
+        let nexts: Vec<Cell> = motion.successors(grid, x).map(|(_, c)| c).collect();
+        let q = sets.step_values(&nexts, &b, Backup::Full);
+        let best = (0..nexts.len()).fold(0, |i, j| if q[j] < q[i] { j } else { i });
+        sets.alphas.extend_from_slice(&alpha);
+        steps.push((
+            nexts[best].x as isize - x.x as isize,
+            nexts[best].y as isize - x.y as isize,
+        ));
+    }
+    for (i, &(dx, dy)) in steps.iter().enumerate() {
+        let m = sets.first_step(i, motion);
+        assert_eq!(
+            (isize::from(m.dx), isize::from(m.dy)),
+            (dx, dy),
+            "alpha {i}"
+        );
+    }
+    // A plan better than all of them wherever it can be followed: a step west, then 2
+    // steps to any source (its value 1 at the offset west, 2 at every other).
+    let mut west = vec![2.0; len];
+    west[((h - 1) * sets.ow as isize + w - 2) as usize] = 1.0;
+    sets.alphas.extend_from_slice(&west);
+    steps.push((-1, 0));
+    assert_eq!(
+        sets.first_step(steps.len() - 1, motion),
+        seek_core::Move::WEST
+    );
+    // A decision at every cell takes the best plan whose first step stays on the grid
+    // there: the plan west at every cell but the west column's, where it is passed over.
+    let mut passed_over = 0;
+    for x in grid.cells() {
+        for _ in 0..8 {
+            let b = belief(x);
+            let on_grid = |i: usize| {
+                let (dx, dy) = steps[i];
+                let (nx, ny) = (x.x as isize + dx, x.y as isize + dy);
+                ((0..w).contains(&nx) && (0..h).contains(&ny))
+                    .then(|| Cell::new(nx as usize, ny as usize))
+            };
+            let mut best: Option<(usize, f64)> = None;
+            let mut best_of_all = (0, f64::INFINITY);
+            for i in 0..steps.len() {
+                let v = sets.dot_at(&b, &sets.alphas[i * len..(i + 1) * len], x);
+                if v < best_of_all.1 {
+                    best_of_all = (i, v);
+                }
+                if on_grid(i).is_some() && best.is_none_or(|(_, bv)| v < bv) {
+                    best = Some((i, v));
+                }
+            }
+            let (i, v) = best.unwrap();
+            assert_eq!(sets.plan_step(x, &b, motion), (on_grid(i).unwrap(), v));
+            if on_grid(best_of_all.0).is_none() {
+                passed_over += 1;
+            }
+            assert_eq!(best_of_all.0, steps.len() - 1, "at {x:?}");
+        }
+    }
+    assert_eq!(passed_over, 5 * 8, "the west column's decisions");
+}
