@@ -73,12 +73,15 @@ use seek_core::{Cell, Grid, Motion};
 use seek_policy::{Plan, Policy, SearchState};
 
 mod file;
+mod parallel;
+
+pub(crate) use parallel::in_parallel;
 
 use crate::SpaceAwareInfotaxis;
 use crate::choice::{best_step, one_step};
 use crate::perseus_offset::{OffsetSets, Stages};
 pub use crate::perseus_params::{Backup, Decision, FirstMeasurement, Frame, PerseusParams};
-use crate::perseus_points::{Guide, collect_beliefs, normalised};
+use crate::perseus_points::{Guide, collect_beliefs, normalised, points_hash};
 
 /// The largest grid the solver takes (cells): the likelihood table of a 40 x 40 grid with
 /// four outcomes holds 10 million doubles, and every backup costs `cells` multiply-adds per
@@ -617,50 +620,6 @@ impl Solution {
             })
         })
     }
-}
-
-/// `f(0), ..., f(n - 1)` in order, computed on as many scoped threads as the machine has
-/// cores, each taking the next index not yet taken (the cells' costs differ widely: the
-/// start's holds a point of every simulated search); each result lands at its index, so
-/// the order of the work never shows.
-pub(crate) fn in_parallel<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    let threads = std::thread::available_parallelism()
-        .map_or(1, usize::from)
-        .min(n.max(1));
-    let next = AtomicUsize::new(0);
-    let mut results: Vec<(usize, T)> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut done = Vec::new();
-                    loop {
-                        let i = next.fetch_add(1, Ordering::Relaxed);
-                        if i >= n {
-                            break done;
-                        }
-                        done.push((i, f(i)));
-                    }
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().expect("a Perseus worker panicked"))
-            .collect()
-    });
-    results.sort_by_key(|(i, _)| *i);
-    results.into_iter().map(|(_, r)| r).collect()
-}
-
-/// FNV-1a (64 bits) of the points' robot cells (little-endian `u64`) and beliefs' bits.
-fn points_hash(points: &[(usize, Vec<f64>)]) -> u64 {
-    fnv1a(points.iter().flat_map(|(x, b)| {
-        (*x as u64)
-            .to_le_bytes()
-            .into_iter()
-            .chain(b.iter().flat_map(|v| v.to_bits().to_le_bytes()))
-    }))
 }
 
 /// FNV-1a (64 bits) of `bytes`.

@@ -9,7 +9,7 @@ use seek_core::{Cell, VisitCounts};
 use seek_policy::{Policy, SearchState};
 
 use crate::SpaceAwareInfotaxis;
-use crate::perseus::{Decision, FirstMeasurement, PerseusParams, Solution};
+use crate::perseus::{Decision, FirstMeasurement, PerseusParams, Solution, fnv1a};
 
 /// The belief points of the simulated searches (the `perseus` module's docs): `(robot cell index, belief)`,
 /// and the indices of each search's first point.
@@ -95,4 +95,14 @@ pub(crate) fn normalised(belief: &Posterior) -> Vec<f64> {
         *v /= total;
     }
     b
+}
+
+/// FNV-1a (64 bits) of the points' robot cells (little-endian `u64`) and beliefs' bits.
+pub(crate) fn points_hash(points: &[(usize, Vec<f64>)]) -> u64 {
+    fnv1a(points.iter().flat_map(|(x, b)| {
+        (*x as u64)
+            .to_le_bytes()
+            .into_iter()
+            .chain(b.iter().flat_map(|v| v.to_bits().to_le_bytes()))
+    }))
 }
