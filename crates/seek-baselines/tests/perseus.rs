@@ -483,18 +483,27 @@ fn restricted_decisions_follow_the_optimal_policy_on_a_small_grid() {
     // A decision that searches each successor's plans among the alphas best at the last
     // stage's points of its cell: on 3 x 2 with the points of 400 searches, following the
     // decisions through every outcome costs the optimum's expected steps.
+    assert_decisions_follow_the_optimum(&PerseusParams {
+        decision: PerseusDecision::Cell,
+        ..offset_cell(400)
+    });
+}
+
+/// On 3 x 2 after either first measurement, following the decisions of `params` (200
+/// stages) through every outcome costs the optimum's expected steps, to `1e-9`; and the
+/// companion: after one stage of backups they cost more, and never less.
+fn assert_decisions_follow_the_optimum(params: &PerseusParams) {
     let m = model(3, 2, 2);
     let visits = VisitCounts::new(m.grid());
-    let restricted = |stages| {
+    let with_stages = |stages| {
         PerseusParams {
-            decision: PerseusDecision::Cell,
             stages,
-            ..offset_cell(400)
+            ..params.clone()
         }
         .validate()
         .unwrap()
     };
-    let (solved, one_stage) = (restricted(200), restricted(1));
+    let (solved, one_stage) = (with_stages(200), with_stages(1));
     let mut companion_gap: f64 = 0.0;
     for z0 in 0..2 {
         let (pi, at) = start(&m, z0);
@@ -502,54 +511,27 @@ fn restricted_decisions_follow_the_optimal_policy_on_a_small_grid() {
         let by_solved = expected_steps(&solved, &m, (&pi, at, &visits), 0, 9);
         assert!(
             (by_solved - exact).abs() <= 1e-9,
-            "z0 = {z0}: {by_solved} against the optimum {exact}"
+            "{params:?}, z0 = {z0}: {by_solved} against the optimum {exact}"
         );
-        // The companion: after one stage of backups the decisions cost more.
         let by_one = expected_steps(&one_stage, &m, (&pi, at, &visits), 0, 9);
         assert!(by_one >= exact - 1e-9, "z0 = {z0}: {by_one} below {exact}");
         companion_gap = companion_gap.max(by_one - exact);
     }
-    assert!(companion_gap > 1e-3, "one stage within {companion_gap}");
+    assert!(
+        companion_gap > 1e-3,
+        "{params:?}: one stage within {companion_gap}"
+    );
 }
 
 #[test]
 fn following_the_best_plan_is_the_optimal_policy_on_a_small_grid() {
     // `decision = "plan"` takes the first step of the best alpha at the belief: on 3 x 2
-    // with the points of 400 searches, in either frame, following it through every
-    // outcome costs the optimum's expected steps.
-    let m = model(3, 2, 2);
-    let visits = VisitCounts::new(m.grid());
+    // with the points of 400 searches, in either frame and with either backup.
     for base in [params(400), offset(400), offset_cell(400)] {
-        let plan = |stages| {
-            PerseusParams {
-                decision: PerseusDecision::Plan,
-                stages,
-                ..base.clone()
-            }
-            .validate()
-            .unwrap()
-        };
-        let (solved, one_stage) = (plan(200), plan(1));
-        let mut companion_gap: f64 = 0.0;
-        for z0 in 0..2 {
-            let (pi, at) = start(&m, z0);
-            let exact = optimum(&m, &pi, at, 9);
-            let by_solved = expected_steps(&solved, &m, (&pi, at, &visits), 0, 9);
-            assert!(
-                (by_solved - exact).abs() <= 1e-9,
-                "{:?}, z0 = {z0}: {by_solved} against the optimum {exact}",
-                base.frame
-            );
-            // The companion: after one stage of backups the best plans cost more.
-            let by_one = expected_steps(&one_stage, &m, (&pi, at, &visits), 0, 9);
-            assert!(by_one >= exact - 1e-9, "z0 = {z0}: {by_one} below {exact}");
-            companion_gap = companion_gap.max(by_one - exact);
-        }
-        assert!(
-            companion_gap > 1e-3,
-            "{:?}: one stage within {companion_gap}",
-            base.frame
-        );
+        assert_decisions_follow_the_optimum(&PerseusParams {
+            decision: PerseusDecision::Plan,
+            ..base
+        });
     }
 }
 

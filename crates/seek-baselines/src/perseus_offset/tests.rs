@@ -9,6 +9,20 @@ fn at(alpha: &[f64], w: usize, h: usize, dx: isize, dy: isize) -> f64 {
     alpha[((dy + h as isize - 1) * ow + dx + w as isize - 1) as usize]
 }
 
+/// The isotropic-19 plume and sensor (three outcomes) on a 5 x 5 grid.
+fn isotropic_5x5() -> ObservationModel {
+    ObservationModel::new(
+        Grid::new(5, 5).unwrap(),
+        std::sync::Arc::new(
+            seek_field::PlumeParams::isotropic(1.0, 1.0, 1.0)
+                .validate()
+                .unwrap(),
+        ),
+        std::sync::Arc::new(seek_field::TruncatedSensor::new(1.0, 3).unwrap()),
+    )
+    .unwrap()
+}
+
 #[test]
 fn the_spiral_enters_the_offsets_in_its_order() {
     // Walked by hand: +x 1, +y 1, -x 2, -y 2, +x 3, +y 3, -x 4, -y 4, +x 4 of 5.
@@ -70,18 +84,7 @@ fn the_initial_plans_walk_to_their_offset_then_spiral() {
 
 #[test]
 fn the_search_in_blocks_finds_what_a_search_query_by_query_finds() {
-    use std::sync::Arc;
-    let grid = Grid::new(5, 5).unwrap();
-    let model = ObservationModel::new(
-        grid,
-        Arc::new(
-            seek_field::PlumeParams::isotropic(1.0, 1.0, 1.0)
-                .validate()
-                .unwrap(),
-        ),
-        Arc::new(seek_field::TruncatedSensor::new(1.0, 3).unwrap()),
-    )
-    .unwrap();
+    let model = isotropic_5x5();
     let mut sets = OffsetSets::new(&model, 1.0).unwrap();
     let len = sets.len;
     let per_block = ALPHA_BLOCK_BYTES / (len * 8);
@@ -155,18 +158,8 @@ fn the_search_in_blocks_finds_what_a_search_query_by_query_finds() {
 
 #[test]
 fn a_plans_first_step_is_the_step_its_backup_took_and_a_decision_keeps_to_the_grid() {
-    use std::sync::Arc;
-    let grid = Grid::new(5, 5).unwrap();
-    let model = ObservationModel::new(
-        grid,
-        Arc::new(
-            seek_field::PlumeParams::isotropic(1.0, 1.0, 1.0)
-                .validate()
-                .unwrap(),
-        ),
-        Arc::new(seek_field::TruncatedSensor::new(1.0, 3).unwrap()),
-    )
-    .unwrap();
+    let model = isotropic_5x5();
+    let grid = model.grid();
     let motion = Motion::new(seek_core::Connectivity::Four, false);
     let mut sets = OffsetSets::new(&model, 1.0).unwrap();
     let len = sets.len;
