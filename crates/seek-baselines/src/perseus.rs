@@ -149,8 +149,12 @@ impl Perseus {
             match file::read(path, params, state)? {
                 file::Kept::Whole(solution) => return Ok(solution),
                 file::Kept::Fewer(solution) => {
+                    let rounds = match params.rounds {
+                        1 => String::new(),
+                        r => format!(" and {r} rounds"),
+                    };
                     eprintln!(
-                        "perseus: solution = {:?}: going on from its {} stages to {}",
+                        "perseus: solution = {:?}: going on from its one round of {} stages to {}{rounds}",
                         path.display().to_string(),
                         solution.stages,
                         params.stages
@@ -204,17 +208,20 @@ impl Solution {
         Self::solve_on(Self::unsolved(params, state)?, params, state)
     }
 
-    /// The stages of `solution` up to `params.stages`: all of them from an unsolved one, or
-    /// the rest of its one round from a solution of fewer stages (read from a file): the
-    /// same to the bit either way, since the points are drawn again from the same streams
-    /// and the stages go on from where its sets and progress stand.
+    /// The rounds of `params` on `solution`: all of them from an unsolved one, or from a
+    /// solution of one round (read from a file) the rest of its stages and the later
+    /// rounds. The same to the bit either way, since the points are drawn again from the
+    /// same streams, the stages go on from where its sets and progress stand, and a later
+    /// round needs of the first only its sets.
     fn solve_on(
         mut solution: Self,
         params: &PerseusParams,
         state: &SearchState<'_>,
     ) -> Result<Self, String> {
+        // The first round's stages already run, and whether they converged (then no more
+        // of them run, as a solve of them all would have stopped there).
         let done = solution.stages;
-        debug_assert!(done == 0 || params.rounds == 1);
+        let done_converged = done > 0 && solution.converged();
         let mut beliefs = Vec::new();
         let mut firsts = Vec::new();
         for round in 0..params.rounds {
@@ -246,7 +253,7 @@ impl Solution {
                     &firsts,
                     &mut solution.stage_values,
                 );
-            } else {
+            } else if !(from > 0 && done_converged) {
                 solution.solve_round(params, at, state.motion, &beliefs, &firsts);
             }
         }

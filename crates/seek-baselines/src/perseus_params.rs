@@ -141,7 +141,8 @@ pub struct PerseusParams {
     /// to the bit either way. A file of one round and fewer `stages`, all else the same,
     /// is gone on from (the longer solve then written over it) or, where its values
     /// converged within them, read as it stands: the same bits as one solve of all the
-    /// stages.
+    /// stages. So is a file of one round for a policy of more `rounds` (its `decision` and
+    /// `tie_tolerance` free): its round is their first.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub solution: Option<PathBuf>,
 }

@@ -1,5 +1,5 @@
 //! Perseus's solution files (`solution = "path"`): a read solve is the solved one to the
-//! bit, a solve of fewer stages goes on to the bits of one solve of them all, a file of
+//! bit, a solve of fewer stages or rounds goes on to the bits of one solve of them all, a file of
 //! other parameters or another scenario is refused by name, and a solve that cannot be
 //! written is not lost.
 
@@ -334,6 +334,67 @@ fn a_solve_of_fewer_stages_goes_on_to_the_bits_of_one_solve_of_them_all() {
     let err = behaviour(&with_stages(14, offset_frame(Some(&path))), &m, start).unwrap_err();
     assert!(
         err.contains("the solve of 6 stages to go on from: its progress is not its set's"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_solve_of_one_round_goes_on_to_more_rounds_to_the_bits_of_one_solve_of_them_all() {
+    let m = model(5, 3, 1.0);
+    let start = m.grid().center();
+    let dir = folder("rounds");
+    let plan = |solution: Option<&Path>| PerseusParams {
+        decision: PerseusDecision::Plan,
+        ..offset_frame(solution)
+    };
+    let frames: [(&str, Params); 3] = [
+        ("cell", cell_frame),
+        ("offset", offset_frame),
+        ("offset, plan decisions", plan),
+    ];
+    let rounds = |rounds, stages, params: PerseusParams| PerseusParams {
+        rounds,
+        episodes: 10,
+        ..with_stages(stages, params)
+    };
+    // The first round's stages: as many as the policy's, fewer, and so many that they
+    // converge (the later round then starts from where they stopped).
+    for (first, stages) in [(8, 8), (5, 8), (5000, 5000)] {
+        for (frame, params) in frames {
+            let case = format!("{frame}, {first} stages, then 2 rounds of {stages}");
+            let path = dir.join("rounds.json");
+            let solved = behaviour(&rounds(2, stages, params(None)), &m, start).unwrap();
+            let one = behaviour(&rounds(1, first, params(Some(&path))), &m, start).unwrap();
+            if first == 5000 {
+                assert!(one.figures[3] < 5000, "{case}: {:?}", one.figures);
+            }
+            // The second round added stages and points to the first's.
+            assert!(solved.figures[3] > one.figures[3], "{case}");
+            assert!(solved.figures[2] > one.figures[2], "{case}");
+            let went_on = behaviour(&rounds(2, stages, params(Some(&path))), &m, start).unwrap();
+            assert_eq!(went_on, solved, "{case}");
+            // The file now holds the solve of two rounds, byte for byte as one written by it.
+            let after = std::fs::read(&path).unwrap();
+            std::fs::remove_file(&path).unwrap();
+            behaviour(&rounds(2, stages, params(Some(&path))), &m, start).unwrap();
+            assert_eq!(std::fs::read(&path).unwrap(), after, "{case}");
+            std::fs::remove_file(&path).unwrap();
+        }
+    }
+    // Refused: a file of two rounds for a third, and one round of more stages than asked.
+    let path = dir.join("two.json");
+    behaviour(&rounds(2, 6, offset_frame(Some(&path))), &m, start).unwrap();
+    let err = behaviour(&rounds(3, 6, offset_frame(Some(&path))), &m, start).unwrap_err();
+    assert!(
+        err.contains("rounds = 2, this policy has rounds = 3; only a solve of one round goes on to more stages or rounds"),
+        "{err}"
+    );
+    let path = dir.join("one.json");
+    behaviour(&rounds(1, 9, offset_frame(Some(&path))), &m, start).unwrap();
+    let err = behaviour(&rounds(2, 6, offset_frame(Some(&path))), &m, start).unwrap_err();
+    assert!(
+        err.contains("was solved with stages = 9, this policy has stages = 6 ("),
         "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();

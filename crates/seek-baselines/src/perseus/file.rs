@@ -90,19 +90,21 @@ struct ProgressFile {
 pub(crate) enum Kept {
     /// The policy's solution.
     Whole(Solution),
-    /// A solve of fewer stages of one round, to go on from (the policy asks for more).
+    /// A solve of one round and fewer stages or rounds, to go on from (the policy asks for
+    /// more).
     Fewer(Solution),
 }
 
 /// Reads the solution at `path` for `params` and the scenario of `state`: the policy's
-/// own, or one of fewer stages of one round to go on from (a solve that converged within
-/// them is the policy's own: more stages would stop where it did).
+/// own, or one of one round to go on from, of fewer stages (a solve that converged within
+/// them is the policy's own when it asks for one round: more stages would stop where it
+/// did) or of the same or fewer stages when the policy asks for more rounds.
 ///
 /// # Errors
 /// A file that cannot be read or is not a solution file of this version, one solved with
 /// other parameters (the first that differs named, with both values; more stages than the
-/// policy's, or fewer with more than one round or in a file that keeps no progress) or for
-/// another scenario; every message starts with the key and the path.
+/// policy's, or fewer stages or rounds in a file of more than one round or that keeps no
+/// progress) or for another scenario; every message starts with the key and the path.
 pub(crate) fn read(
     path: &Path,
     params: &PerseusParams,
@@ -123,26 +125,46 @@ pub(crate) fn read(
             file.format, file.version
         )));
     }
-    // Fewer stages of one round, all else the same: a solve to go on from.
-    let fewer = file.params.stages < params.stages
-        && params.rounds == 1
-        && first_difference(
-            &PerseusParams {
-                stages: params.stages,
-                ..file.params.clone()
-            },
-            params,
-        )
-        .is_none();
+    // One round of fewer stages, or of no more stages when the policy asks for more rounds,
+    // all else the same: a solve to go on from. Its one round was guided by space-aware
+    // infotaxis, so `decision` and `tie_tolerance` did not shape it.
+    let one_round = file.params.rounds == 1;
+    let as_asked = |stages| PerseusParams {
+        stages,
+        rounds: params.rounds,
+        decision: params.decision,
+        tie_tolerance: params.tie_tolerance,
+        ..file.params.clone()
+    };
+    let more_rounds = params.rounds > 1 && file.params.stages <= params.stages;
+    let fewer = one_round
+        && (file.params.stages < params.stages || more_rounds)
+        && first_difference(&as_asked(params.stages), params).is_none();
     if fewer && file.version < 2 {
+        let (was, is) = if params.rounds > 1 {
+            ("rounds = 1, ", format!("rounds = {}, ", params.rounds))
+        } else {
+            ("", String::new())
+        };
         return Err(at(format!(
-            "was solved with stages = {} by an older version, whose files keep nothing to go on from to this policy's stages = {} (remove the file to solve again, or name another)",
+            "was solved with {was}stages = {} by an older version, whose files keep nothing to go on from to this policy's {is}stages = {} (remove the file to solve again, or name another)",
             file.params.stages, params.stages
         )));
     }
-    if let Some((key, was, is)) = first_difference(&file.params, params).filter(|_| !fewer) {
-        let why = if key == "stages" && params.rounds > 1 && params.stages > file.params.stages {
-            "; only a solve of one round goes on to more stages"
+    // A file of one round differs from a policy of more by what else differs.
+    let compared = if one_round && params.rounds > 1 {
+        as_asked(file.params.stages)
+    } else {
+        file.params.clone()
+    };
+    if let Some((key, was, is)) = first_difference(&compared, params).filter(|_| !fewer) {
+        let asks_more = match key {
+            "stages" => params.stages > file.params.stages,
+            "rounds" => params.rounds > file.params.rounds,
+            _ => false,
+        };
+        let why = if asks_more && file.params.rounds > 1 {
+            "; only a solve of one round goes on to more stages or rounds"
         } else {
             ""
         };
@@ -233,7 +255,7 @@ pub(crate) fn read(
         }
         _ => unreachable!("the frame is one of the parameters compared"),
     }
-    Ok(if fewer && !solution.converged() {
+    Ok(if fewer && (params.rounds > 1 || !solution.converged()) {
         Kept::Fewer(solution)
     } else {
         Kept::Whole(solution)
