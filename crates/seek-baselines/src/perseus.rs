@@ -149,15 +149,19 @@ impl Perseus {
             match file::read(path, params, state)? {
                 file::Kept::Whole(solution) => return Ok(solution),
                 file::Kept::Fewer(solution) => {
-                    let rounds = match params.rounds {
-                        1 => String::new(),
-                        r => format!(" and {r} rounds"),
+                    let (done, to) = (solution.stages, params.stages);
+                    let from = if solution.converged() {
+                        format!("its one round, converged at {done} stages,")
+                    } else {
+                        format!("its one round of {done} stages")
+                    };
+                    let to = match params.rounds {
+                        1 => format!("{to} stages"),
+                        r => format!("{r} rounds of up to {to} stages"),
                     };
                     eprintln!(
-                        "perseus: solution = {:?}: going on from its one round of {} stages to {}{rounds}",
-                        path.display().to_string(),
-                        solution.stages,
-                        params.stages
+                        "perseus: solution = {:?}: going on from {from} to {to}",
+                        path.display().to_string()
                     );
                     Solution::solve_on(solution, params, state)?
                 }
