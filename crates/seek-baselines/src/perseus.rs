@@ -149,20 +149,7 @@ impl Perseus {
             match file::read(path, params, state)? {
                 file::Kept::Whole(solution) => return Ok(solution),
                 file::Kept::Fewer(solution) => {
-                    let (done, to) = (solution.stages, params.stages);
-                    let from = if solution.converged() {
-                        format!("its one round, converged at {done} stages,")
-                    } else {
-                        format!("its one round of {done} stages")
-                    };
-                    let to = match params.rounds {
-                        1 => format!("{to} stages"),
-                        r => format!("{r} rounds of up to {to} stages"),
-                    };
-                    eprintln!(
-                        "perseus: solution = {:?}: going on from {from} to {to}",
-                        path.display().to_string()
-                    );
+                    eprintln!("{}", file::going_on(path, &solution, params));
                     Solution::solve_on(solution, params, state)?
                 }
             }

@@ -262,6 +262,25 @@ pub(crate) fn read(
     })
 }
 
+/// What going on from `solution`, read from `path`, does for `params` (said on the
+/// standard error).
+pub(crate) fn going_on(path: &Path, solution: &Solution, params: &PerseusParams) -> String {
+    let (done, to) = (solution.stages, params.stages);
+    let from = if solution.converged() {
+        format!("its one round, converged at {done} stages,")
+    } else {
+        format!("its one round of {done} stages")
+    };
+    let to = match params.rounds {
+        1 => format!("{to} stages"),
+        r => format!("{r} rounds of up to {to} stages"),
+    };
+    format!(
+        "perseus: solution = {:?}: going on from {from} to {to}",
+        path.display().to_string()
+    )
+}
+
 /// The file's progress, one best alpha and value per belief point.
 fn progress_of(file: &ProgressFile, points: usize) -> Result<Progress, String> {
     let best = BASE64
