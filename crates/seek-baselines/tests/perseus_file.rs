@@ -1,7 +1,7 @@
 //! Perseus's solution files (`solution = "path"`): a read solve is the solved one to the
-//! bit, a solve of fewer stages or rounds goes on to the bits of one solve of them all, a file of
-//! other parameters or another scenario is refused by name, and a solve that cannot be
-//! written is not lost.
+//! bit, a solve of fewer stages or rounds goes on to the bits of one solve of them all, a
+//! file of other parameters or another scenario is refused by name, and a solve that
+//! cannot be written is not lost.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -439,6 +439,16 @@ fn a_converged_solve_serves_more_stages_and_an_older_file_or_two_rounds_are_refu
     let err = behaviour(&with_stages(7, offset_frame(Some(&path))), &m, start).unwrap_err();
     assert!(
         err.contains("stages = 6 by an older version") && err.contains("stages = 7"),
+        "{err}"
+    );
+    let more_rounds = PerseusParams {
+        rounds: 2,
+        ..with_stages(6, offset_frame(Some(&path)))
+    };
+    let err = behaviour(&more_rounds, &m, start).unwrap_err();
+    assert!(
+        err.contains("rounds = 1, stages = 6 by an older version")
+            && err.contains("this policy's rounds = 2, stages = 6"),
         "{err}"
     );
     // Two rounds: the first round's stages shape the second's points.
