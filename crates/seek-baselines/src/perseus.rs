@@ -73,14 +73,17 @@ use seek_core::{Cell, Grid, Motion};
 use seek_policy::{Plan, Policy, SearchState};
 
 mod file;
+mod log;
 mod parallel;
 
+use log::SolveLog;
 pub(crate) use parallel::in_parallel;
 
 use crate::SpaceAwareInfotaxis;
 use crate::choice::{best_step, one_step};
 use crate::perseus_offset::{OffsetSets, Stages};
 pub use crate::perseus_params::{Backup, Decision, FirstMeasurement, Frame, PerseusParams};
+pub(crate) use crate::perseus_points::fnv1a;
 use crate::perseus_points::{Guide, collect_beliefs, normalised, points_hash};
 
 /// The largest grid the solver takes (cells): the likelihood table of a 40 x 40 grid with
@@ -215,6 +218,7 @@ impl Solution {
         let done_converged = done > 0 && solution.converged();
         let mut beliefs = Vec::new();
         let mut firsts = Vec::new();
+        let mut log = SolveLog::new(params.rounds, params.stages);
         for round in 0..params.rounds {
             let guide = if round == 0 {
                 Guide::Infotaxis(SpaceAwareInfotaxis::default())
@@ -236,16 +240,20 @@ impl Solution {
                         format!("perseus: the solve of {done} stages to go on from: {e}")
                     })?;
                 }
+                let stage_values = &mut solution.stage_values;
                 solution.stages += sets.solve_round(
                     params,
                     at,
                     state.motion,
                     &beliefs,
                     &firsts,
-                    &mut solution.stage_values,
+                    |stage, alphas, value| {
+                        stage_values.push(value);
+                        log.stage(round, stage, alphas, value);
+                    },
                 );
             } else if !(from > 0 && done_converged) {
-                solution.solve_round(params, at, state.motion, &beliefs, &firsts);
+                solution.solve_round(params, at, state.motion, &beliefs, &firsts, &mut log);
             }
         }
         solution.belief_points = beliefs.len();
@@ -255,6 +263,12 @@ impl Solution {
             .map(|&i| solution.value_at(beliefs[i].0, &beliefs[i].1))
             .collect();
         solution.start_value = values.iter().sum::<f64>() / values.len().max(1) as f64;
+        log.done(
+            solution.stages,
+            solution.alpha_count(),
+            solution.belief_points,
+            solution.start_value,
+        );
         Ok(solution)
     }
 
@@ -344,6 +358,7 @@ impl Solution {
         motion: Motion,
         beliefs: &[(usize, Vec<f64>)],
         firsts: &[usize],
+        log: &mut SolveLog,
     ) {
         let n = self.grid.len();
         let mut by_cell: Vec<Vec<usize>> = vec![Vec::new(); n];
@@ -378,8 +393,10 @@ impl Solution {
                 self.alphas[x] = set;
             }
             self.stages += 1;
-            self.stage_values
-                .push(firsts.iter().map(|&i| values[i]).sum::<f64>() / firsts.len().max(1) as f64);
+            let start_value =
+                firsts.iter().map(|&i| values[i]).sum::<f64>() / firsts.len().max(1) as f64;
+            self.stage_values.push(start_value);
+            log.stage(round, stage, self.alpha_count(), start_value);
             if fall <= CONVERGED {
                 self.converged = true;
                 break;
@@ -618,16 +635,6 @@ impl Solution {
             })
         })
     }
-}
-
-/// FNV-1a (64 bits) of `bytes`.
-pub(crate) fn fnv1a(bytes: impl IntoIterator<Item = u8>) -> u64 {
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    for byte in bytes {
-        hash ^= u64::from(byte);
-        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    hash
 }
 
 /// `a . b`, in index order.

@@ -435,7 +435,8 @@ impl OffsetSets {
 
     /// Perseus's stages on `points` (robot cell, normalised belief) until the values
     /// converge or `params.stages` ran (drawing from `params.seed`'s streams); the mean
-    /// value of the `firsts` points after each stage is pushed onto `stage_values`. From
+    /// stage's index in the round, the set's size after it and the mean value of the
+    /// `firsts` points then go to `on_stage` after each stage. From
     /// stage `at.from` on, where that is not 0, with the set and progress of a solve that
     /// ran the stages before it on these points: the same stages to the bit as had it not
     /// stopped. Returns the stages run.
@@ -446,7 +447,7 @@ impl OffsetSets {
         motion: Motion,
         points: &[(usize, Vec<f64>)],
         firsts: &[usize],
-        stage_values: &mut Vec<f64>,
+        mut on_stage: impl FnMut(usize, usize, f64),
     ) -> usize {
         let restrict = params.backup == Backup::Cell;
         let round = at.round;
@@ -539,8 +540,9 @@ impl OffsetSets {
             values = new_values;
             bests = new_bests;
             run += 1;
-            stage_values
-                .push(firsts.iter().map(|&i| values[i]).sum::<f64>() / firsts.len().max(1) as f64);
+            let start_value =
+                firsts.iter().map(|&i| values[i]).sum::<f64>() / firsts.len().max(1) as f64;
+            on_stage(stage, self.alpha_count(), start_value);
             if fall <= CONVERGED {
                 calm += 1;
                 if calm == CALM_STAGES {

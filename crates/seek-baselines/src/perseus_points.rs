@@ -9,7 +9,7 @@ use seek_core::{Cell, VisitCounts};
 use seek_policy::{Policy, SearchState};
 
 use crate::SpaceAwareInfotaxis;
-use crate::perseus::{Decision, FirstMeasurement, PerseusParams, Solution, fnv1a};
+use crate::perseus::{Decision, FirstMeasurement, PerseusParams, Solution};
 
 /// The belief points of the simulated searches (the `perseus` module's docs): `(robot cell index, belief)`,
 /// and the indices of each search's first point.
@@ -105,4 +105,14 @@ pub(crate) fn points_hash(points: &[(usize, Vec<f64>)]) -> u64 {
             .into_iter()
             .chain(b.iter().flat_map(|v| v.to_bits().to_le_bytes()))
     }))
+}
+
+/// FNV-1a (64 bits) of `bytes`.
+pub(crate) fn fnv1a(bytes: impl IntoIterator<Item = u8>) -> u64 {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for byte in bytes {
+        hash ^= u64::from(byte);
+        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    hash
 }
