@@ -75,16 +75,16 @@ use seek_policy::{Plan, Policy, SearchState};
 mod file;
 mod log;
 mod parallel;
+mod rounds;
 
-use log::SolveLog;
 pub(crate) use parallel::in_parallel;
+use rounds::Checkpoints;
 
-use crate::SpaceAwareInfotaxis;
 use crate::choice::{best_step, one_step};
 use crate::perseus_offset::{OffsetSets, Stages};
 pub use crate::perseus_params::{Backup, Decision, FirstMeasurement, Frame, PerseusParams};
 pub(crate) use crate::perseus_points::fnv1a;
-use crate::perseus_points::{Guide, collect_beliefs, normalised, points_hash};
+use crate::perseus_points::normalised;
 
 /// The largest grid the solver takes (cells): the likelihood table of a 40 x 40 grid with
 /// four outcomes holds 10 million doubles, and every backup costs `cells` multiply-adds per
@@ -146,19 +146,21 @@ impl Perseus {
             ));
         }
         let Some(path) = &params.solution else {
-            return Solution::solve(params, state);
+            return Solution::solve_on(Solution::unsolved(params, state)?, params, state, None);
         };
         let solution = if path.exists() {
             match file::read(path, params, state)? {
                 file::Kept::Whole(solution) => return Ok(solution),
                 file::Kept::Fewer(solution) => {
                     eprintln!("{}", file::going_on(path, &solution, params));
-                    Solution::solve_on(solution, params, state)?
+                    solution
                 }
             }
         } else {
-            Solution::solve(params, state)?
+            Solution::unsolved(params, state)?
         };
+        let mut checkpoints = Checkpoints::to_file(path);
+        let solution = Solution::solve_on(solution, params, state, Some(&mut checkpoints))?;
         if let Err(e) = file::write(&solution, path, params) {
             eprintln!("{e}; the run goes on with the solve in memory");
         }
@@ -198,80 +200,6 @@ pub struct Solution {
 }
 
 impl Solution {
-    fn solve(params: &PerseusParams, state: &SearchState<'_>) -> Result<Self, String> {
-        Self::solve_on(Self::unsolved(params, state)?, params, state)
-    }
-
-    /// The rounds of `params` on `solution`: all of them from an unsolved one, or from a
-    /// solution of one round (read from a file) the rest of its stages and the later
-    /// rounds. The same to the bit either way, since the points are drawn again from the
-    /// same streams, the stages go on from where its sets and progress stand, and a later
-    /// round needs of the first only its sets.
-    fn solve_on(
-        mut solution: Self,
-        params: &PerseusParams,
-        state: &SearchState<'_>,
-    ) -> Result<Self, String> {
-        // The first round's stages already run, and whether they converged (then no more
-        // of them run, as a solve of them all would have stopped there).
-        let done = solution.stages;
-        let done_converged = done > 0 && solution.converged();
-        let mut beliefs = Vec::new();
-        let mut firsts = Vec::new();
-        let mut log = SolveLog::new(params.rounds, params.stages);
-        for round in 0..params.rounds {
-            let guide = if round == 0 {
-                Guide::Infotaxis(SpaceAwareInfotaxis::default())
-            } else {
-                Guide::Solution(&solution, params.tie_tolerance, params.decision)
-            };
-            collect_beliefs(params, state, round, &guide, &mut beliefs, &mut firsts)
-                .map_err(|e| e.to_string())?;
-            let from = if round == 0 { done } else { 0 };
-            if from > 0 && points_hash(&beliefs) != solution.points_hash {
-                return Err(format!(
-                    "perseus: the solve of {done} stages to go on from was solved on other belief points than these searches draw (another version's?); remove its file to solve again"
-                ));
-            }
-            let at = Stages { round, from };
-            if let Some(sets) = solution.offset.as_mut() {
-                if from > 0 {
-                    sets.check_progress(&beliefs).map_err(|e| {
-                        format!("perseus: the solve of {done} stages to go on from: {e}")
-                    })?;
-                }
-                let stage_values = &mut solution.stage_values;
-                solution.stages += sets.solve_round(
-                    params,
-                    at,
-                    state.motion,
-                    &beliefs,
-                    &firsts,
-                    |stage, alphas, value| {
-                        stage_values.push(value);
-                        log.stage(round, stage, alphas, value);
-                    },
-                );
-            } else if !(from > 0 && done_converged) {
-                solution.solve_round(params, at, state.motion, &beliefs, &firsts, &mut log);
-            }
-        }
-        solution.belief_points = beliefs.len();
-        solution.points_hash = points_hash(&beliefs);
-        let values: Vec<f64> = firsts
-            .iter()
-            .map(|&i| solution.value_at(beliefs[i].0, &beliefs[i].1))
-            .collect();
-        solution.start_value = values.iter().sum::<f64>() / values.len().max(1) as f64;
-        log.done(
-            solution.stages,
-            solution.alpha_count(),
-            solution.belief_points,
-            solution.start_value,
-        );
-        Ok(solution)
-    }
-
     /// The solve's starting point for the scenario of `state`: its tables and the initial
     /// sets, no stage run (what a solution file is checked against and filled into).
     pub(crate) fn unsolved(
@@ -350,7 +278,9 @@ impl Solution {
 
     /// Perseus' stages on the points so far, until the values converge or `stages` ran;
     /// from stage `at.from` on where that is not 0 (the sets then those of the stages
-    /// before, from which every point's value follows).
+    /// before, from which every point's value follows). After each stage its index in the
+    /// round, the sets' size and the start's value go to `after_stage`, which pauses the
+    /// round there when it returns `true`.
     fn solve_round(
         &mut self,
         params: &PerseusParams,
@@ -358,7 +288,7 @@ impl Solution {
         motion: Motion,
         beliefs: &[(usize, Vec<f64>)],
         firsts: &[usize],
-        log: &mut SolveLog,
+        mut after_stage: impl FnMut(usize, usize, f64) -> bool,
     ) {
         let n = self.grid.len();
         let mut by_cell: Vec<Vec<usize>> = vec![Vec::new(); n];
@@ -396,9 +326,12 @@ impl Solution {
             let start_value =
                 firsts.iter().map(|&i| values[i]).sum::<f64>() / firsts.len().max(1) as f64;
             self.stage_values.push(start_value);
-            log.stage(round, stage, self.alpha_count(), start_value);
+            let pause = after_stage(stage, self.alpha_count(), start_value);
             if fall <= CONVERGED {
                 self.converged = true;
+                break;
+            }
+            if pause {
                 break;
             }
         }

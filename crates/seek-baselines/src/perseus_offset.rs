@@ -436,7 +436,8 @@ impl OffsetSets {
     /// Perseus's stages on `points` (robot cell, normalised belief) until the values
     /// converge or `params.stages` ran (drawing from `params.seed`'s streams); the mean
     /// stage's index in the round, the set's size after it and the mean value of the
-    /// `firsts` points then go to `on_stage` after each stage. From
+    /// `firsts` points then go to `after_stage`, which pauses the round there (its progress
+    /// kept, as at its end) when it returns `true`. From
     /// stage `at.from` on, where that is not 0, with the set and progress of a solve that
     /// ran the stages before it on these points: the same stages to the bit as had it not
     /// stopped. Returns the stages run.
@@ -447,7 +448,7 @@ impl OffsetSets {
         motion: Motion,
         points: &[(usize, Vec<f64>)],
         firsts: &[usize],
-        mut on_stage: impl FnMut(usize, usize, f64),
+        mut after_stage: impl FnMut(usize, usize, f64) -> bool,
     ) -> usize {
         let restrict = params.backup == Backup::Cell;
         let round = at.round;
@@ -542,7 +543,7 @@ impl OffsetSets {
             run += 1;
             let start_value =
                 firsts.iter().map(|&i| values[i]).sum::<f64>() / firsts.len().max(1) as f64;
-            on_stage(stage, self.alpha_count(), start_value);
+            let pause = after_stage(stage, self.alpha_count(), start_value);
             if fall <= CONVERGED {
                 calm += 1;
                 if calm == CALM_STAGES {
@@ -550,6 +551,9 @@ impl OffsetSets {
                 }
             } else {
                 calm = 0;
+            }
+            if pause {
+                break;
             }
         }
         self.by_cell = self.candidates(points, &bests);

@@ -1,0 +1,314 @@
+//! A solve's rounds, and what it keeps of them while it runs. With `solution = "path"` a
+//! solve writes its file as it goes, as well as at its end: within its first round at a
+//! stage's end once [`Checkpoints::EVERY`] has passed since the solve began or last wrote
+//! (as a solve of the stages so far), and at the first round's end when more rounds
+//! follow (as a solve of one round). Those are files a policy goes on from to the bit
+//! (`docs/design.md`, "Solved on the first decision, kept in memory or in a file"), so a
+//! solve stopped by a crash, a kill or a job's time limit loses at most the stages since
+//! the last write, or its later rounds. A later round is not written until the end: a file
+//! of several rounds is not gone on from.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use seek_policy::SearchState;
+
+use super::log::SolveLog;
+use super::{Solution, file};
+use crate::perseus_offset::Stages;
+use crate::perseus_points::{Guide, collect_beliefs, points_hash};
+use crate::{PerseusParams, SpaceAwareInfotaxis};
+
+/// What keeps a checkpoint: the solution, with the parameters of the solve it stands for.
+type Write<'a> = Box<dyn FnMut(&Solution, &PerseusParams) + 'a>;
+
+/// Where a solve writes its first round's progress, and when.
+pub(crate) struct Checkpoints<'a> {
+    every: Duration,
+    last: Instant,
+    write: Write<'a>,
+}
+
+impl<'a> Checkpoints<'a> {
+    /// The least time between two writes within the first round.
+    pub(crate) const EVERY: Duration = Duration::from_secs(600);
+
+    /// Writes to `path`; a write that fails is said on the standard error and the solve
+    /// goes on, to be written at its end.
+    pub(crate) fn to_file(path: &'a Path) -> Self {
+        Self::every(
+            Self::EVERY,
+            Box::new(move |solution, params| {
+                if let Err(e) = file::write(solution, path, params) {
+                    eprintln!("{e}; the solve goes on, to be written when it ends");
+                }
+            }),
+        )
+    }
+
+    fn every(every: Duration, write: Write<'a>) -> Self {
+        Self {
+            every,
+            last: Instant::now(),
+            write,
+        }
+    }
+
+    fn due(&self) -> bool {
+        self.last.elapsed() >= self.every
+    }
+
+    /// Writes `solution`, whose one round has run `stages` of `params`' stages (all of
+    /// them, or up to where it converged, at the round's end), as a solve of one round of
+    /// `stages` stages: what a policy of `params` goes on from.
+    fn keep(&mut self, solution: &Solution, params: &PerseusParams, stages: usize) {
+        let one_round = PerseusParams {
+            rounds: 1,
+            stages,
+            ..params.clone()
+        };
+        (self.write)(solution, &one_round);
+        self.last = Instant::now();
+    }
+}
+
+impl Solution {
+    /// The rounds of `params` on `solution`: all of them from an unsolved one, or from a
+    /// solution of one round (read from a file) the rest of its stages and the later
+    /// rounds. The same to the bit either way, since the points are drawn again from the
+    /// same streams, the stages go on from where its sets and progress stand, and a later
+    /// round needs of the first only its sets. The first round's progress goes to
+    /// `checkpoints` where given (module docs); pausing a round for it changes no bit,
+    /// since going on from a pause is going on from its file.
+    pub(super) fn solve_on(
+        mut solution: Self,
+        params: &PerseusParams,
+        state: &SearchState<'_>,
+        mut checkpoints: Option<&mut Checkpoints<'_>>,
+    ) -> Result<Self, String> {
+        // The first round's stages already run, and whether they converged (then no more
+        // of them run, as a solve of them all would have stopped there).
+        let done = solution.stages;
+        let done_converged = done > 0 && solution.converged();
+        let mut beliefs = Vec::new();
+        let mut firsts = Vec::new();
+        let mut log = SolveLog::new(params.rounds, params.stages);
+        for round in 0..params.rounds {
+            let guide = if round == 0 {
+                Guide::Infotaxis(SpaceAwareInfotaxis::default())
+            } else {
+                Guide::Solution(&solution, params.tie_tolerance, params.decision)
+            };
+            collect_beliefs(params, state, round, &guide, &mut beliefs, &mut firsts)
+                .map_err(|e| e.to_string())?;
+            let mut from = if round == 0 { done } else { 0 };
+            if from > 0 && points_hash(&beliefs) != solution.points_hash {
+                return Err(format!(
+                    "perseus: the solve of {done} stages to go on from was solved on other belief points than these searches draw (another version's?); remove its file to solve again"
+                ));
+            }
+            if let (true, Some(sets)) = (from > 0, solution.offset.as_ref()) {
+                sets.check_progress(&beliefs).map_err(|e| {
+                    format!("perseus: the solve of {done} stages to go on from: {e}")
+                })?;
+            }
+            let mut keeping = checkpoints.as_deref_mut().filter(|_| round == 0);
+            loop {
+                let due = || keeping.as_ref().is_some_and(|c| c.due());
+                let before = solution.stages;
+                let at = Stages { round, from };
+                if let Some(sets) = solution.offset.as_mut() {
+                    let stage_values = &mut solution.stage_values;
+                    solution.stages += sets.solve_round(
+                        params,
+                        at,
+                        state.motion,
+                        &beliefs,
+                        &firsts,
+                        |stage, alphas, value| {
+                            stage_values.push(value);
+                            log.stage(round, stage, alphas, value);
+                            due()
+                        },
+                    );
+                } else if !(from > 0 && done_converged) {
+                    solution.solve_round(params, at, state.motion, &beliefs, &firsts, |s, a, v| {
+                        log.stage(round, s, a, v);
+                        due()
+                    });
+                }
+                from += solution.stages - before;
+                let Some(keep) = keeping.as_deref_mut() else {
+                    break;
+                };
+                let ended = from >= params.stages || solution.converged();
+                if !ended {
+                    solution.settle(&beliefs, &firsts);
+                    keep.keep(&solution, params, from);
+                } else {
+                    if params.rounds > 1 && from > done {
+                        solution.settle(&beliefs, &firsts);
+                        keep.keep(&solution, params, params.stages);
+                    }
+                    break;
+                }
+            }
+        }
+        solution.settle(&beliefs, &firsts);
+        log.done(
+            solution.stages,
+            solution.alpha_count(),
+            solution.belief_points,
+            solution.start_value,
+        );
+        Ok(solution)
+    }
+
+    /// The figures of the sets so far on `beliefs`: their count and hash, and the mean
+    /// value of the searches' first points.
+    fn settle(&mut self, beliefs: &[(usize, Vec<f64>)], firsts: &[usize]) {
+        self.belief_points = beliefs.len();
+        self.points_hash = points_hash(beliefs);
+        let values: Vec<f64> = firsts
+            .iter()
+            .map(|&i| self.value_at(beliefs[i].0, &beliefs[i].1))
+            .collect();
+        self.start_value = values.iter().sum::<f64>() / values.len().max(1) as f64;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::PathBuf;
+    use std::sync::Arc;
+
+    use seek_bayes::{ObservationModel, Posterior};
+    use seek_core::{Cell, Connectivity, Grid, Motion, VisitCounts};
+    use seek_field::{PlumeParams, TruncatedSensor};
+
+    use super::*;
+    use crate::{FirstMeasurement, PerseusBackup, PerseusDecision, PerseusFrame};
+
+    const MOTION: Motion = Motion::new(Connectivity::Four, false);
+
+    fn model() -> ObservationModel {
+        ObservationModel::new(
+            Grid::new(5, 5).unwrap(),
+            Arc::new(PlumeParams::isotropic(1.0, 1.0, 1.0).validate().unwrap()),
+            Arc::new(TruncatedSensor::new(1.0, 3).unwrap()),
+        )
+        .unwrap()
+    }
+
+    fn cell_frame(rounds: usize) -> PerseusParams {
+        PerseusParams {
+            episodes: 20,
+            rounds,
+            stages: 12,
+            exploration: 0.3,
+            first_measurement: FirstMeasurement::Positive,
+            ..PerseusParams::default()
+        }
+    }
+
+    fn offset_frame(rounds: usize) -> PerseusParams {
+        PerseusParams {
+            frame: PerseusFrame::Offset,
+            backup: PerseusBackup::Cell,
+            decision: PerseusDecision::Plan,
+            ..cell_frame(rounds)
+        }
+    }
+
+    fn folder(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("seek-perseus-rounds-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// The file `solution` of `params` writes, as bytes.
+    fn bytes(solution: &Solution, params: &PerseusParams, dir: &Path) -> Vec<u8> {
+        let path = dir.join("written.json");
+        file::write(solution, &path, params).unwrap();
+        std::fs::read(&path).unwrap()
+    }
+
+    /// Solves `params` with a checkpoint after every stage of the first round, each kept in
+    /// a file of its own; checks that the solve is the uninterrupted one's to the bit, and
+    /// that going on from each checkpoint's file is too. Returns the stages each file says
+    /// it ran.
+    fn every_checkpoint_goes_on_to_the_one_solve(params: &PerseusParams, name: &str) -> Vec<usize> {
+        let m = model();
+        let start = Cell::new(2, 2);
+        let mut pi = Posterior::uniform_except(m.grid(), &[start]).unwrap();
+        pi.update(&m, start, 1).unwrap();
+        let visits = VisitCounts::new(m.grid());
+        let state = SearchState::new(&m, MOTION, &pi, start, &visits).unwrap();
+        let dir = folder(name);
+        let one = Solution::solve_on(
+            Solution::unsolved(params, &state).unwrap(),
+            params,
+            &state,
+            None,
+        );
+        let one = bytes(&one.unwrap(), params, &dir);
+
+        let mut kept = Vec::new();
+        let mut checkpoints = Checkpoints::every(
+            Duration::ZERO,
+            Box::new(|solution, file_params| {
+                let path = dir.join(format!("{}.json", kept.len()));
+                file::write(solution, &path, file_params).unwrap();
+                kept.push((path, file_params.rounds, file_params.stages));
+            }),
+        );
+        let unsolved = Solution::unsolved(params, &state).unwrap();
+        let paused = Solution::solve_on(unsolved, params, &state, Some(&mut checkpoints)).unwrap();
+        drop(checkpoints);
+        assert!(
+            bytes(&paused, params, &dir) == one,
+            "pausing for checkpoints changed the solve"
+        );
+        assert!(kept.len() >= 2, "{} checkpoints", kept.len());
+        for (path, rounds, stages) in &kept {
+            assert_eq!(*rounds, 1);
+            let read = file::read(path, params, &state).unwrap();
+            let file::Kept::Fewer(solution) = read else {
+                panic!("the checkpoint of {stages} stages was read as a whole solve");
+            };
+            let resumed = Solution::solve_on(solution, params, &state, None).unwrap();
+            assert!(
+                bytes(&resumed, params, &dir) == one,
+                "going on from the checkpoint of {stages} stages is not the one solve"
+            );
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+        kept.into_iter().map(|(_, _, stages)| stages).collect()
+    }
+
+    #[test]
+    fn a_solve_paused_at_every_stage_of_its_first_round_goes_on_from_each_file_to_its_bits() {
+        for (frame, params) in [
+            ("cell", cell_frame as fn(usize) -> PerseusParams),
+            ("offset", offset_frame),
+        ] {
+            // One round: a file after every stage but the last (the solve's own file
+            // follows it), each of the stages run so far.
+            let one_round = params(1);
+            let stages =
+                every_checkpoint_goes_on_to_the_one_solve(&one_round, &format!("{frame}-1"));
+            let ran = stages.len() + 1;
+            assert_eq!(stages, (1..ran).collect::<Vec<_>>(), "{frame}");
+            // Two rounds: the same, and at the first round's end a file of one round of
+            // the policy's stages, which a policy of two rounds goes on from.
+            let two_rounds = params(2);
+            let stages =
+                every_checkpoint_goes_on_to_the_one_solve(&two_rounds, &format!("{frame}-2"));
+            let mut expected: Vec<usize> = (1..ran).collect();
+            expected.push(two_rounds.stages);
+            assert_eq!(stages, expected, "{frame}");
+        }
+    }
+}
