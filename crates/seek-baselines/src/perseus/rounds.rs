@@ -141,17 +141,16 @@ impl Solution {
                 let Some(keep) = keeping.as_deref_mut() else {
                     break;
                 };
-                let ended = from >= params.stages || solution.converged();
-                if !ended {
-                    solution.settle(&beliefs, &firsts);
-                    keep.keep(&solution, params, from);
-                } else {
+                if from >= params.stages || solution.converged() {
+                    // The round's end: kept when later rounds follow and it ran here.
                     if params.rounds > 1 && from > done {
                         solution.settle(&beliefs, &firsts);
                         keep.keep(&solution, params, params.stages);
                     }
                     break;
                 }
+                solution.settle(&beliefs, &firsts);
+                keep.keep(&solution, params, from);
             }
         }
         solution.settle(&beliefs, &firsts);
