@@ -146,21 +146,26 @@ impl Perseus {
             ));
         }
         let Some(path) = &params.solution else {
-            return Solution::solve_on(Solution::unsolved(params, state)?, params, state, None);
+            let unsolved = Solution::unsolved(params, state)?;
+            return Solution::solve_on(unsolved, params, state, None, None);
         };
-        let solution = if path.exists() {
+        let (solution, later) = if path.exists() {
             match file::read(path, params, state)? {
                 file::Kept::Whole(solution) => return Ok(solution),
                 file::Kept::Fewer(solution) => {
                     eprintln!("{}", file::going_on(path, &solution, params));
-                    solution
+                    (solution, None)
+                }
+                file::Kept::Later(solution, later) => {
+                    eprintln!("{}", file::going_on_later(path, &later, params));
+                    (solution, Some(later))
                 }
             }
         } else {
-            Solution::unsolved(params, state)?
+            (Solution::unsolved(params, state)?, None)
         };
         let mut checkpoints = Checkpoints::to_file(path);
-        let solution = Solution::solve_on(solution, params, state, Some(&mut checkpoints))?;
+        let solution = Solution::solve_on(solution, params, state, later, Some(&mut checkpoints))?;
         if let Err(e) = file::write(&solution, path, params) {
             eprintln!("{e}; the run goes on with the solve in memory");
         }

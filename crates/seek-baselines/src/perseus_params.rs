@@ -143,9 +143,8 @@ pub struct PerseusParams {
     /// converged within them, read as it stands: the same bits as one solve of all the
     /// stages. So is a file of one round for a policy of more `rounds` (its `decision` and
     /// `tie_tolerance` free): its round is their first. A solve also writes the file while
-    /// its first round runs (at most every ten minutes, as a solve of the stages so far)
-    /// and at that round's end when more rounds follow, so that a stopped solve goes on
-    /// from where it was written.
+    /// it runs (at most every ten minutes, and at the first round's end when more rounds
+    /// follow), so that a stopped solve goes on from where it was written.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub solution: Option<PathBuf>,
 }

@@ -8,7 +8,8 @@
 //! with the decisions' per-cell lists), and from version 2 where the stages stand (whether
 //! the values converged, a hash of the belief points and, in the offset frame, each
 //! point's best alpha and value and the calm stages at the end), from which a policy of
-//! more stages goes on. Scalars are written as Rust prints a double
+//! more stages goes on; in a checkpoint of a later round (`perseus/rounds.rs`), also the
+//! round, its stages run and the points of every round after the first. Scalars are written as Rust prints a double
 //! (the shortest text that reads back to the same bits) and read back with Rust's
 //! correctly rounded parser, so a read solution is the solved one to the bit, and every
 //! decision on it the same. The tables and initial plans are rebuilt from the model, as
@@ -58,7 +59,42 @@ struct SolutionFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     points_hash: Option<String>,
     sets: Sets,
+    /// Where a solve of several rounds was stopped in a later round: a checkpoint's, absent
+    /// from a finished solve's file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    later: Option<LaterFile>,
 }
+
+/// [`Later`] in the file: the round and its stages run, each later point's robot cell and
+/// belief (doubles in base64, one belief after another), and the later searches' first
+/// points (indices among all points).
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LaterFile {
+    round: usize,
+    stage: usize,
+    cells: Vec<usize>,
+    beliefs: String,
+    firsts: Vec<usize>,
+}
+
+/// Where a solve of several rounds stands in a later round: `round` (from 0) has run
+/// `stage` stages, on the first round's points (drawn again when going on) and `points`,
+/// those of every round after the first, drawn under sets no longer held; `firsts` are
+/// their searches' first points, as indices among all points.
+#[derive(Debug)]
+pub(crate) struct Later<P> {
+    pub(crate) round: usize,
+    pub(crate) stage: usize,
+    pub(crate) points: P,
+    pub(crate) firsts: Vec<usize>,
+}
+
+/// A later round's place as the solve holds it, its points borrowed.
+pub(crate) type LaterRef<'a> = Later<&'a [(usize, Vec<f64>)]>;
+
+/// A later round's place as read from a file.
+pub(crate) type LaterOwned = Later<Vec<(usize, Vec<f64>)>>;
 
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
@@ -93,6 +129,8 @@ pub(crate) enum Kept {
     /// A solve of one round and fewer stages or rounds, to go on from (the policy asks for
     /// more).
     Fewer(Solution),
+    /// The policy's solve, stopped in a later round, to go on from there.
+    Later(Solution, LaterOwned),
 }
 
 /// Reads the solution at `path` for `params` and the scenario of `state`: the policy's
@@ -163,7 +201,9 @@ pub(crate) fn read(
             "rounds" => params.rounds > file.params.rounds,
             _ => false,
         };
-        let why = if asks_more && file.params.rounds > 1 {
+        let why = if file.later.is_some() {
+            "; a solve stopped in a later round goes on only as the policy it was stopped in"
+        } else if asks_more && file.params.rounds > 1 {
             "; only a solve of one round goes on to more stages or rounds"
         } else {
             ""
@@ -255,6 +295,10 @@ pub(crate) fn read(
         }
         _ => unreachable!("the frame is one of the parameters compared"),
     }
+    if let Some(later) = file.later {
+        let later = later_of(later, n).map_err(at)?;
+        return Ok(Kept::Later(solution, later));
+    }
     Ok(if fewer && (params.rounds > 1 || !solution.converged()) {
         Kept::Fewer(solution)
     } else {
@@ -279,6 +323,48 @@ pub(crate) fn going_on(path: &Path, solution: &Solution, params: &PerseusParams)
         "perseus: solution = {:?}: going on from {from} to {to}",
         path.display().to_string()
     )
+}
+
+/// What going on from `later`, a solve stopped in a later round read from `path`, does for
+/// `params` (said on the standard error).
+pub(crate) fn going_on_later(path: &Path, later: &LaterOwned, params: &PerseusParams) -> String {
+    format!(
+        "perseus: solution = {:?}: going on from round {} of {}, stopped after {} of at most {} stages",
+        path.display().to_string(),
+        later.round + 1,
+        params.rounds,
+        later.stage,
+        params.stages
+    )
+}
+
+/// The file's later round, its beliefs of `n` cells each.
+fn later_of(file: LaterFile, n: usize) -> Result<LaterOwned, String> {
+    let beliefs = doubles(&file.beliefs)?;
+    if beliefs.len() != file.cells.len() * n || file.cells.iter().any(|&x| x >= n) {
+        return Err(format!(
+            "its later round holds {} beliefs' values and {} robot cells, on a grid of {n} cells",
+            beliefs.len(),
+            file.cells.len()
+        ));
+    }
+    if file.round == 0 || !file.firsts.windows(2).all(|w| w[0] < w[1]) {
+        return Err(format!(
+            "its later round ({}) or its searches' first points are not in order",
+            file.round
+        ));
+    }
+    let points = file
+        .cells
+        .into_iter()
+        .zip(beliefs.chunks_exact(n.max(1)).map(<[f64]>::to_vec))
+        .collect();
+    Ok(Later {
+        round: file.round,
+        stage: file.stage,
+        points,
+        firsts: file.firsts,
+    })
 }
 
 /// The file's progress, one best alpha and value per belief point.
@@ -314,6 +400,19 @@ pub(crate) fn write(
     solution: &Solution,
     path: &Path,
     params: &PerseusParams,
+) -> Result<(), String> {
+    write_later(solution, path, params, None)
+}
+
+/// [`write`], with where a solve of several rounds stands in a later round (a checkpoint).
+///
+/// # Errors
+/// As [`write`].
+pub(crate) fn write_later(
+    solution: &Solution,
+    path: &Path,
+    params: &PerseusParams,
+    later: Option<&LaterRef<'_>>,
 ) -> Result<(), String> {
     let at = |what: String| {
         format!(
@@ -363,6 +462,18 @@ pub(crate) fn write(
         converged: Some(solution.converged()),
         points_hash: Some(format!("{:016x}", solution.points_hash)),
         sets,
+        later: later.map(|l| LaterFile {
+            round: l.round,
+            stage: l.stage,
+            cells: l.points.iter().map(|(x, _)| *x).collect(),
+            beliefs: base64(
+                &l.points
+                    .iter()
+                    .flat_map(|(_, b)| b.iter().copied())
+                    .collect::<Vec<_>>(),
+            ),
+            firsts: l.firsts.clone(),
+        }),
     };
     let name = path
         .file_name()
