@@ -9,11 +9,12 @@
 //! the values converged, a hash of the belief points and, in the offset frame, each
 //! point's best alpha and value and the calm stages at the end), from which a policy of
 //! more stages goes on; in a checkpoint of a later round (`perseus/rounds.rs`), also the
-//! round, its stages run and the points of every round after the first. Scalars are written as Rust prints a double
-//! (the shortest text that reads back to the same bits) and read back with Rust's
-//! correctly rounded parser, so a read solution is the solved one to the bit, and every
-//! decision on it the same. The tables and initial plans are rebuilt from the model, as
-//! the solve builds them, and the file's are checked against them.
+//! round, its stages run and the points of every round after the first. Scalars are
+//! written as Rust prints a double (the shortest text that reads back to the same bits)
+//! and read back with Rust's correctly rounded parser, so a read solution is the solved
+//! one to the bit, and every decision on it the same. The tables and initial plans are
+//! rebuilt from the model, as the solve builds them, and the file's are checked against
+//! them.
 
 use std::io::Write;
 use std::path::Path;
