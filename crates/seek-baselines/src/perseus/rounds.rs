@@ -4,9 +4,9 @@
 //! round's end when more rounds follow. In the first round the file is that of a solve of
 //! one round of the stages so far; in a later round it is the policy's, with the round
 //! and its stages run and the belief points of every round after the first (drawn under
-//! sets the file no longer holds). A policy goes on from either to the bit (`docs/design.md`,
-//! "A long solve keeps its rounds as it goes"), so a solve stopped by a crash, a kill or a
-//! job's time limit loses at most the stages since the last write.
+//! sets the file no longer holds). A policy goes on from either to the bit
+//! (`docs/design.md`, "A long solve keeps its rounds as it goes"), so a solve stopped by a
+//! crash, a kill or a job's time limit loses at most the stages since the last write.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -24,7 +24,7 @@ use crate::{PerseusParams, SpaceAwareInfotaxis};
 /// and, in a later round, where it stands there.
 type Write<'a> = Box<dyn FnMut(&Solution, &PerseusParams, Option<&LaterRef<'_>>) + 'a>;
 
-/// Where a solve writes its first round's progress, and when.
+/// Where a solve writes its progress, and when.
 pub(crate) struct Checkpoints<'a> {
     every: Duration,
     last: Instant,
@@ -32,7 +32,7 @@ pub(crate) struct Checkpoints<'a> {
 }
 
 impl<'a> Checkpoints<'a> {
-    /// The least time between two writes within the first round.
+    /// The least time between two writes (but for the one at the first round's end).
     pub(crate) const EVERY: Duration = Duration::from_secs(600);
 
     /// Writes to `path`; a write that fails is said on the standard error and the solve
