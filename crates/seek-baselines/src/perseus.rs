@@ -77,7 +77,7 @@ mod log;
 mod parallel;
 mod rounds;
 
-pub(crate) use parallel::in_parallel;
+pub(crate) use parallel::{cores, in_parallel};
 use rounds::Checkpoints;
 
 use crate::choice::{best_step, one_step};

@@ -8,7 +8,7 @@ use seek_bayes::internal::Engine;
 use seek_core::{Cell, Motion, Move};
 
 use super::{OffsetSets, row_start};
-use crate::perseus::in_parallel;
+use crate::perseus::{cores, in_parallel};
 
 /// The bytes of alphas that `OffsetSets::best_of_set` searches for every query before it
 /// moves on: a quarter of a megabyte, within this machine's 512 kB of L2 cache per core.
@@ -17,6 +17,13 @@ pub(super) const ALPHA_BLOCK_BYTES: usize = 256 * 1024;
 /// Belief points whose best alphas one pass over a set finds (`OffsetSets::bests`): 32
 /// points of isotropic-53 are 0.7 MB, about this machine's 512 kB of L2 cache per core.
 const POINT_BLOCK: usize = 32;
+
+/// The fewest products of weights and alpha entries worth a thread of their own (about
+/// 65 thousand, tens of microseconds of work): starting and joining a thread costs about as
+/// much, and a restricted backup's searches are often smaller than that (on 9 x 9, the
+/// few points still to improve late in a stage). Smaller work runs in fewer chunks, on the
+/// caller's thread when it is one; every result is the same whatever the chunks.
+const PARALLEL_MIN_PRODUCTS: usize = 1 << 16;
 
 impl OffsetSets {
     /// `sum_s w(s) alpha(s - x)`.
@@ -165,11 +172,15 @@ impl OffsetSets {
     }
 
     /// For each `(robot, weights)` query, the index and value of the set's best alpha (the
-    /// lowest index among equals), the set split in one chunk per core and the chunks'
-    /// bests merged in chunk order.
+    /// lowest index among equals), the set split in one chunk per core (fewer where the
+    /// search is small) and the chunks' bests merged in chunk order.
     pub(super) fn argmins(&self, queries: &[(Cell, Vec<f64>)]) -> Vec<(usize, f64)> {
         let count = self.alpha_count();
-        let chunk = count.div_ceil(cores()).max(1);
+        let per_alpha = (queries.len() * self.grid.len()).max(1);
+        let chunk = count
+            .div_ceil(cores())
+            .max(PARALLEL_MIN_PRODUCTS / per_alpha)
+            .max(1);
         let parts = in_parallel(count.div_ceil(chunk), |c| {
             self.best_of(queries, c * chunk..((c + 1) * chunk).min(count))
         });
@@ -208,14 +219,18 @@ impl OffsetSets {
     }
 
     /// The value of `alpha` at each of the points `which`, in their order, split in one
-    /// chunk per core.
+    /// chunk per core (fewer where they are few).
     pub(super) fn values_of(
         &self,
         points: &[(usize, Vec<f64>)],
         which: &[usize],
         alpha: &[f64],
     ) -> Vec<f64> {
-        let chunk = which.len().div_ceil(cores()).max(1);
+        let chunk = which
+            .len()
+            .div_ceil(cores())
+            .max(PARALLEL_MIN_PRODUCTS / self.grid.len())
+            .max(1);
         let engine = Engine::new();
         let parts = in_parallel(which.len().div_ceil(chunk), |c| {
             engine.run(ValuesOf {
@@ -227,11 +242,6 @@ impl OffsetSets {
         });
         parts.concat()
     }
-}
-
-/// The machine's cores.
-fn cores() -> usize {
-    std::thread::available_parallelism().map_or(1, usize::from)
 }
 
 /// `a . b` with four partial sums in a fixed order (the same on every machine).

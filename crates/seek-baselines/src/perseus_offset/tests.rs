@@ -1,4 +1,5 @@
-//! Unit tests of the offset frame's initial plans and of its search of a set in blocks.
+//! Unit tests of the offset frame's initial plans and of its searches of a set, in blocks
+//! and in parallel.
 
 use super::search::ALPHA_BLOCK_BYTES;
 use super::*;
@@ -154,6 +155,55 @@ fn the_search_in_blocks_finds_what_a_search_query_by_query_finds() {
     with_last.extend_from_slice(&vec![-1.0; len]);
     let found = sets.best_of_set(&refs, &with_last, 0);
     assert!(found.iter().all(|&(i, _)| i == count), "{found:?}");
+}
+
+#[test]
+fn the_parallel_searches_find_what_the_plain_loops_find_in_one_chunk_or_many() {
+    let model = isotropic_5x5();
+    let mut sets = OffsetSets::new(&model, 1.0).unwrap();
+    let len = sets.len;
+    let mut state: u64 = 11;
+    let mut draw = |k: u64| {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1);
+        ((state >> 33) % k) as f64
+    };
+    // Small integers, so that alphas in different chunks tie: the lowest index must win.
+    let count = 3_000;
+    sets.alphas = (0..count * len).map(|_| draw(4)).collect();
+    let cell = |q: usize| Cell::new(q % 5, (3 * q) % 5);
+    let queries: Vec<(Cell, Vec<f64>)> = (0..12)
+        .map(|q| (cell(q), (0..25).map(|_| draw(2)).collect()))
+        .collect();
+    let naive_best = |(x, w): &(Cell, Vec<f64>)| {
+        let mut best = (0, f64::INFINITY);
+        for (i, alpha) in sets.alphas.chunks_exact(len).enumerate() {
+            let v = sets.dot_at(w, alpha, *x);
+            if v < best.1 {
+                best = (i, v);
+            }
+        }
+        best
+    };
+    // One query is one chunk of the set (below the products worth a thread), twelve are
+    // one per core.
+    for n in [1, 12] {
+        let expected: Vec<(usize, f64)> = queries[..n].iter().map(naive_best).collect();
+        assert_eq!(sets.argmins(&queries[..n]), expected, "{n} queries");
+        assert!(expected.iter().any(|&(i, _)| i > 0), "{expected:?}");
+    }
+    let points: Vec<(usize, Vec<f64>)> = (0..6_000)
+        .map(|k| (k % 25, (0..25).map(|_| draw(1 << 20) / 7.0).collect()))
+        .collect();
+    let alpha = &sets.alphas[5 * len..6 * len];
+    for which in [vec![3, 1, 4], (0..points.len()).rev().collect::<Vec<_>>()] {
+        let expected: Vec<f64> = which
+            .iter()
+            .map(|&j| sets.dot_at(&points[j].1, alpha, sets.grid.cell(points[j].0)))
+            .collect();
+        assert_eq!(sets.values_of(&points, &which, alpha), expected);
+    }
 }
 
 #[test]
