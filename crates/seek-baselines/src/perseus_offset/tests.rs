@@ -24,6 +24,30 @@ fn isotropic_5x5() -> ObservationModel {
     .unwrap()
 }
 
+/// A reproducible stream of test values: each call `draw(k)` gives a whole number below `k`.
+fn draws(seed: u64) -> impl FnMut(u64) -> f64 {
+    let mut state = seed;
+    move |k| {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1);
+        ((state >> 33) % k) as f64
+    }
+}
+
+/// The index (from `first`) and value of the best of the alphas `set` for the weights `w`
+/// at robot `x`, by the plain loop: the lowest index among equals.
+fn plain_best(sets: &OffsetSets, set: &[f64], first: usize, x: Cell, w: &[f64]) -> (usize, f64) {
+    let mut best = (first, f64::INFINITY);
+    for (i, alpha) in set.chunks_exact(sets.len).enumerate() {
+        let v = sets.dot_at(w, alpha, x);
+        if v < best.1 {
+            best = (first + i, v);
+        }
+    }
+    best
+}
+
 #[test]
 fn the_spiral_enters_the_offsets_in_its_order() {
     // Walked by hand: +x 1, +y 1, -x 2, -y 2, +x 3, +y 3, -x 4, -y 4, +x 4 of 5.
@@ -90,13 +114,7 @@ fn the_search_in_blocks_finds_what_a_search_query_by_query_finds() {
     let len = sets.len;
     let per_block = ALPHA_BLOCK_BYTES / (len * 8);
     // Small integers, so that many alphas tie at a query: the lowest index must win.
-    let mut state: u64 = 7;
-    let mut draw = |k: u64| {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1);
-        ((state >> 33) % k) as f64
-    };
+    let mut draw = draws(7);
     let count = 2 * per_block + 5;
     sets.alphas = (0..count * len).map(|_| draw(3)).collect();
     let queries: Vec<(Cell, Vec<f64>)> = (0..6)
@@ -112,32 +130,14 @@ fn the_search_in_blocks_finds_what_a_search_query_by_query_finds() {
         let set = &sets.alphas[from * len..];
         let naive: Vec<(usize, f64)> = refs
             .iter()
-            .map(|(x, w)| {
-                let mut best = (from, f64::INFINITY);
-                for (i, alpha) in set.chunks_exact(len).enumerate() {
-                    let v = sets.dot_at(w, alpha, *x);
-                    if v < best.1 {
-                        best = (from + i, v);
-                    }
-                }
-                best
-            })
+            .map(|(x, w)| plain_best(&sets, set, from, *x, w))
             .collect();
         assert_eq!(sets.best_of_set(&refs, set, from), naive, "from {from}");
     }
     // Fractional values, whose sums round: the vector engine's bits are the scalar code's.
     let naive = |sets: &OffsetSets, refs: &[(Cell, &[f64])]| -> Vec<(usize, f64)> {
         refs.iter()
-            .map(|(x, w)| {
-                let mut best = (0, f64::INFINITY);
-                for (i, alpha) in sets.alphas.chunks_exact(len).enumerate() {
-                    let v = sets.dot_at(w, alpha, *x);
-                    if v < best.1 {
-                        best = (i, v);
-                    }
-                }
-                best
-            })
+            .map(|(x, w)| plain_best(sets, &sets.alphas, 0, *x, w))
             .collect()
     };
     sets.alphas = (0..count * len)
@@ -162,13 +162,7 @@ fn the_parallel_searches_find_what_the_plain_loops_find_in_one_chunk_or_many() {
     let model = isotropic_5x5();
     let mut sets = OffsetSets::new(&model, 1.0).unwrap();
     let len = sets.len;
-    let mut state: u64 = 11;
-    let mut draw = |k: u64| {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1);
-        ((state >> 33) % k) as f64
-    };
+    let mut draw = draws(11);
     // Small integers, so that alphas in different chunks tie: the lowest index must win.
     let count = 3_000;
     sets.alphas = (0..count * len).map(|_| draw(4)).collect();
@@ -176,16 +170,7 @@ fn the_parallel_searches_find_what_the_plain_loops_find_in_one_chunk_or_many() {
     let queries: Vec<(Cell, Vec<f64>)> = (0..12)
         .map(|q| (cell(q), (0..25).map(|_| draw(2)).collect()))
         .collect();
-    let naive_best = |(x, w): &(Cell, Vec<f64>)| {
-        let mut best = (0, f64::INFINITY);
-        for (i, alpha) in sets.alphas.chunks_exact(len).enumerate() {
-            let v = sets.dot_at(w, alpha, *x);
-            if v < best.1 {
-                best = (i, v);
-            }
-        }
-        best
-    };
+    let naive_best = |(x, w): &(Cell, Vec<f64>)| plain_best(&sets, &sets.alphas, 0, *x, w);
     // One query is one chunk of the set (below the products worth a thread), twelve are
     // one per core.
     for n in [1, 12] {
