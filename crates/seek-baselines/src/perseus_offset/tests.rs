@@ -164,15 +164,15 @@ fn the_parallel_searches_find_what_the_plain_loops_find_in_one_chunk_or_many() {
     let len = sets.len;
     let mut draw = draws(11);
     // Small integers, so that alphas in different chunks tie: the lowest index must win.
-    let count = 3_000;
+    let count = 2_000;
     sets.alphas = (0..count * len).map(|_| draw(4)).collect();
     let cell = |q: usize| Cell::new(q % 5, (3 * q) % 5);
     let queries: Vec<(Cell, Vec<f64>)> = (0..12)
         .map(|q| (cell(q), (0..25).map(|_| draw(2)).collect()))
         .collect();
     let naive_best = |(x, w): &(Cell, Vec<f64>)| plain_best(&sets, &sets.alphas, 0, *x, w);
-    // One query is one chunk of the set (below the products worth a thread), twelve are
-    // one per core.
+    // One query searches the set in one chunk (2,000 alphas of 25 products, under the
+    // products worth a thread); twelve in one chunk per core.
     for n in [1, 12] {
         let expected: Vec<(usize, f64)> = queries[..n].iter().map(naive_best).collect();
         assert_eq!(sets.argmins(&queries[..n]), expected, "{n} queries");
@@ -181,6 +181,7 @@ fn the_parallel_searches_find_what_the_plain_loops_find_in_one_chunk_or_many() {
     let points: Vec<(usize, Vec<f64>)> = (0..6_000)
         .map(|k| (k % 25, (0..25).map(|_| draw(1 << 20) / 7.0).collect()))
         .collect();
+    // Three points are one chunk; 6,000 are one chunk per core.
     let alpha = &sets.alphas[5 * len..6 * len];
     for which in [vec![3, 1, 4], (0..points.len()).rev().collect::<Vec<_>>()] {
         let expected: Vec<f64> = which
