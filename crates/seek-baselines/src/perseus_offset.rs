@@ -62,6 +62,7 @@ use seek_core::{Cell, Grid, Motion};
 
 use crate::PerseusParams;
 use crate::perseus::Backup;
+use search::Candidates;
 
 /// Relative tolerance of the check that the field's likelihood depends on the offset only.
 const INVARIANCE_TOLERANCE: f64 = 1e-12;
@@ -375,7 +376,7 @@ impl OffsetSets {
         x: Cell,
         b: &[f64],
         motion: Motion,
-        candidates: Option<&[Vec<usize>]>,
+        candidates: Option<&Candidates>,
     ) -> Vec<f64> {
         // Every successor's and outcome's weights, then their best alphas in one parallel
         // pass over the set.
@@ -386,10 +387,7 @@ impl OffsetSets {
         }
         let found = match candidates {
             None => self.argmins(&queries),
-            Some(lists) => queries
-                .iter()
-                .map(|(next, w)| self.best_among(w, *next, &lists[self.grid.index(*next)]))
-                .collect(),
+            Some(candidates) => self.candidate_bests(&queries, candidates),
         };
         let mut best: Option<(f64, Cell, Vec<usize>)> = None;
         for (k, &next) in successors.iter().enumerate() {
@@ -478,7 +476,7 @@ impl OffsetSets {
             // Perseus's stage over the backed-up alphas, as without the initial plans;
             // they join the set, and the points' values, at the stage's end.
             // With `backup = "cell"`, the alphas best at some point of each robot cell.
-            let candidates = restrict.then(|| self.candidates(points, &bests));
+            let candidates = restrict.then(|| self.pack(self.candidates(points, &bests)));
             let mut set = initial.clone();
             let mut new_bests = vec![(0, f64::INFINITY); points.len()];
             let mut todo: Vec<usize> = (0..points.len()).collect();
@@ -486,7 +484,7 @@ impl OffsetSets {
                 let k = todo[rng.random_range(0..todo.len())];
                 let (x, b) = &points[k];
                 let x = self.grid.cell(*x);
-                let mut alpha = self.backup(x, b, motion, candidates.as_deref());
+                let mut alpha = self.backup(x, b, motion, candidates.as_ref());
                 let at;
                 if self.dot_at(b, &alpha, x) > values[k] {
                     // The backup is worse here than the last stage's best: keep that one

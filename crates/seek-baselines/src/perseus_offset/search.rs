@@ -25,6 +25,25 @@ const POINT_BLOCK: usize = 32;
 /// caller's thread when it is one; every result is the same whatever the chunks.
 const PARALLEL_MIN_PRODUCTS: usize = 1 << 16;
 
+/// The alphas a restricted backup searches side by side, one in each lane of a vector (four
+/// doubles are one AVX2 register).
+const LANES: usize = 4;
+
+/// A restricted backup's candidates (`backup = "cell"`): for each robot cell, the alphas
+/// best at the last stage's points whose robot stands there, and those alphas' values at
+/// the offsets of the grid's cells from a robot there (its window), packed [`LANES`]
+/// alphas side by side, so that one vector operation takes the same step of the dot
+/// products of [`LANES`] alphas.
+#[derive(Debug)]
+pub(super) struct Candidates {
+    /// For each robot cell, the alphas' indices (increasing, each once).
+    lists: Vec<Vec<usize>>,
+    /// For each robot cell, its list's windows: for each group of [`LANES`] alphas, for
+    /// each grid cell in order, the group's values there, a last group short of [`LANES`]
+    /// padded with zeros.
+    windows: Vec<Vec<f64>>,
+}
+
 impl OffsetSets {
     /// `sum_s w(s) alpha(s - x)`.
     #[inline(always)]
@@ -112,16 +131,115 @@ impl OffsetSets {
         best
     }
 
-    /// For each `(robot, weights)` query, the index and value of the best alpha of the
-    /// set's `range` (the lowest index among equals).
-    pub(super) fn best_of(
+    /// `lists`' candidates packed for [`OffsetSets::candidate_bests`].
+    pub(super) fn pack(&self, lists: Vec<Vec<usize>>) -> Candidates {
+        let (gw, gh) = (self.grid.width(), self.grid.height());
+        let windows = lists
+            .iter()
+            .enumerate()
+            .map(|(c, list)| {
+                let x = self.grid.cell(c);
+                let mut window = Vec::with_capacity(list.len().div_ceil(LANES) * LANES * gw * gh);
+                for group in list.chunks(LANES) {
+                    for y in 0..gh {
+                        let base = row_start(gw, gh, x, y);
+                        for i in base..base + gw {
+                            for lane in 0..LANES {
+                                window.push(
+                                    group
+                                        .get(lane)
+                                        .map_or(0.0, |&a| self.alphas[a * self.len + i]),
+                                );
+                            }
+                        }
+                    }
+                }
+                window
+            })
+            .collect();
+        Candidates { lists, windows }
+    }
+
+    /// For each `(robot, weights)` query, the index and value of the best of the
+    /// candidates at its robot's cell (the lowest index among equals), or of the whole set
+    /// where there are none: what [`OffsetSets::best_among`] finds for each, the same
+    /// bits. Queries with candidates search them [`LANES`] at a time; the others search
+    /// the set together, in parallel ([`OffsetSets::argmins`]).
+    pub(super) fn candidate_bests(
         &self,
         queries: &[(Cell, Vec<f64>)],
-        range: std::ops::Range<usize>,
+        candidates: &Candidates,
     ) -> Vec<(usize, f64)> {
-        let queries: Vec<(Cell, &[f64])> = queries.iter().map(|(x, w)| (*x, &w[..])).collect();
-        let set = &self.alphas[range.start * self.len..range.end * self.len];
-        self.best_of_set(&queries, set, range.start)
+        let mut found = vec![(0, f64::INFINITY); queries.len()];
+        let mut whole = Vec::new();
+        let engine = Engine::new();
+        for (q, (x, w)) in queries.iter().enumerate() {
+            let cell = self.grid.index(*x);
+            if candidates.lists[cell].is_empty() {
+                whole.push(q);
+            } else {
+                found[q] = engine.run(BestOfPacked {
+                    sets: self,
+                    w,
+                    list: &candidates.lists[cell],
+                    window: &candidates.windows[cell],
+                });
+            }
+        }
+        if !whole.is_empty() {
+            let refs: Vec<(Cell, &[f64])> = whole
+                .iter()
+                .map(|&q| (queries[q].0, &queries[q].1[..]))
+                .collect();
+            for (&q, best) in whole.iter().zip(self.argmins_of(&refs)) {
+                found[q] = best;
+            }
+        }
+        found
+    }
+
+    /// The index and value of the best of the alphas `list` for the weights `w` (the
+    /// lowest index among equals), from their `window` packed by [`OffsetSets::pack`]:
+    /// [`dot`]'s operations in [`dot`]'s order in each lane (four partial sums per row, then
+    /// the row's tail, then the rows in order), so the values are [`OffsetSets::dot_at`]'s
+    /// to the bit.
+    #[inline(always)]
+    fn best_of_packed(&self, w: &[f64], list: &[usize], window: &[f64]) -> (usize, f64) {
+        let (gw, gh) = (self.grid.width(), self.grid.height());
+        let full = gw - gw % 4;
+        let mut best = (list[0], f64::INFINITY);
+        for (g, group) in window.chunks_exact(gw * gh * LANES).enumerate() {
+            let mut sum = [0.0; LANES];
+            for y in 0..gh {
+                let w = &w[y * gw..(y + 1) * gw];
+                let alphas = &group[y * gw * LANES..(y + 1) * gw * LANES];
+                let mut s = [[0.0; LANES]; 4];
+                for j in (0..full).step_by(4) {
+                    for (k, s) in s.iter_mut().enumerate() {
+                        let (wi, a) = (w[j + k], &alphas[(j + k) * LANES..(j + k + 1) * LANES]);
+                        for lane in 0..LANES {
+                            s[lane] += wi * a[lane];
+                        }
+                    }
+                }
+                let mut tail = [0.0; LANES];
+                for i in full..gw {
+                    let (wi, a) = (w[i], &alphas[i * LANES..(i + 1) * LANES]);
+                    for lane in 0..LANES {
+                        tail[lane] += wi * a[lane];
+                    }
+                }
+                for lane in 0..LANES {
+                    sum[lane] += (s[0][lane] + s[1][lane]) + (s[2][lane] + s[3][lane]) + tail[lane];
+                }
+            }
+            for (lane, &v) in sum.iter().enumerate().take(list.len() - g * LANES) {
+                if v < best.1 {
+                    best = (list[g * LANES + lane], v);
+                }
+            }
+        }
+        best
     }
 
     /// For each `(robot, weights)` query, the index (from `first`) and value of the best
@@ -175,6 +293,12 @@ impl OffsetSets {
     /// lowest index among equals), the set split in one chunk per core (fewer where the
     /// search is small) and the chunks' bests merged in chunk order.
     pub(super) fn argmins(&self, queries: &[(Cell, Vec<f64>)]) -> Vec<(usize, f64)> {
+        let queries: Vec<(Cell, &[f64])> = queries.iter().map(|(x, w)| (*x, &w[..])).collect();
+        self.argmins_of(&queries)
+    }
+
+    /// [`OffsetSets::argmins`] of queries whose weights are borrowed.
+    fn argmins_of(&self, queries: &[(Cell, &[f64])]) -> Vec<(usize, f64)> {
         let count = self.alpha_count();
         let per_alpha = (queries.len() * self.grid.len()).max(1);
         let chunk = count
@@ -182,7 +306,9 @@ impl OffsetSets {
             .max(PARALLEL_MIN_PRODUCTS / per_alpha)
             .max(1);
         let parts = in_parallel(count.div_ceil(chunk), |c| {
-            self.best_of(queries, c * chunk..((c + 1) * chunk).min(count))
+            let range = c * chunk..((c + 1) * chunk).min(count);
+            let set = &self.alphas[range.start * self.len..range.end * self.len];
+            self.best_of_set(queries, set, range.start)
         });
         (0..queries.len())
             .map(|q| {
@@ -281,6 +407,24 @@ impl WithSimd for BestOfSet<'_> {
     fn with_simd<S: Simd>(self, _simd: S) -> Self::Output {
         self.sets
             .best_of_set_scalar(self.queries, self.set, self.first)
+    }
+}
+
+/// [`OffsetSets::best_of_packed`] as a [`pulp::WithSimd`] operation, as [`BestOfSet`]
+/// and with the same bits: each lane of a vector is one alpha's sum.
+struct BestOfPacked<'a> {
+    sets: &'a OffsetSets,
+    w: &'a [f64],
+    list: &'a [usize],
+    window: &'a [f64],
+}
+
+impl WithSimd for BestOfPacked<'_> {
+    type Output = (usize, f64);
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) -> Self::Output {
+        self.sets.best_of_packed(self.w, self.list, self.window)
     }
 }
 

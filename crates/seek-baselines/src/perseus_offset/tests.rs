@@ -193,6 +193,75 @@ fn the_parallel_searches_find_what_the_plain_loops_find_in_one_chunk_or_many() {
 }
 
 #[test]
+fn the_packed_candidates_give_what_the_plain_loop_gives_over_each_list() {
+    let model = isotropic_5x5();
+    let mut sets = OffsetSets::new(&model, 1.0).unwrap();
+    let len = sets.len;
+    let grid = sets.grid;
+    let mut draw = draws(13);
+    let count = 40;
+    // Lists of every length from none to nine (a last group of one to four lanes), in
+    // increasing order with gaps.
+    let lists: Vec<Vec<usize>> = (0..grid.len())
+        .map(|c| (0..c % 10).map(|k| 4 * k + c % 3).collect())
+        .collect();
+    let plain = |sets: &OffsetSets, x: Cell, w: &[f64]| -> (usize, f64) {
+        let list = &lists[grid.index(x)];
+        if list.is_empty() {
+            return plain_best(sets, &sets.alphas, 0, x, w);
+        }
+        let mut best = (list[0], f64::INFINITY);
+        for &i in list {
+            let v = sets.dot_at(w, &sets.alphas[i * len..(i + 1) * len], x);
+            if v < best.1 {
+                best = (i, v);
+            }
+        }
+        best
+    };
+    // Small whole numbers, from 1, so that alphas tie (the lowest index must win) and a
+    // padded lane, of value 0, would win if it were compared; then fractions, whose sums
+    // round.
+    fn small(draw: &mut dyn FnMut(u64) -> f64) -> f64 {
+        draw(3) + 1.0
+    }
+    fn fraction(draw: &mut dyn FnMut(u64) -> f64) -> f64 {
+        draw(1 << 20) / 3.0 + 0.1
+    }
+    let mut ties = 0;
+    for value in [small, fraction] {
+        sets.alphas = (0..count * len).map(|_| value(&mut draw)).collect();
+        let candidates = sets.pack(lists.clone());
+        let queries: Vec<(Cell, Vec<f64>)> = grid
+            .cells()
+            .map(|x| (x, (0..grid.len()).map(|_| value(&mut draw)).collect()))
+            .collect();
+        let expected: Vec<(usize, f64)> =
+            queries.iter().map(|(x, w)| plain(&sets, *x, w)).collect();
+        assert_eq!(sets.candidate_bests(&queries, &candidates), expected);
+        // Lists whose best value another of their alphas shares, after it.
+        ties += queries
+            .iter()
+            .zip(&expected)
+            .filter(|((x, w), (i, v))| {
+                lists[grid.index(*x)].iter().any(|&j| {
+                    j > *i && sets.dot_at(w, &sets.alphas[j * len..(j + 1) * len], *x) == *v
+                })
+            })
+            .count();
+        // Where a list has a later best, the packed search finds it there.
+        assert!(
+            expected
+                .iter()
+                .zip(&lists)
+                .any(|(&(i, _), list)| list.len() > 4 && i != list[0]),
+            "{expected:?}"
+        );
+    }
+    assert!(ties > 0, "no list's best is tied");
+}
+
+#[test]
 fn a_plans_first_step_is_the_step_its_backup_took_and_a_decision_keeps_to_the_grid() {
     let model = isotropic_5x5();
     let grid = model.grid();
