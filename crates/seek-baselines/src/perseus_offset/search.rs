@@ -442,12 +442,13 @@ impl WithSimd for ValuesOf<'_> {
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, _simd: S) -> Self::Output {
-        self.which
-            .iter()
-            .map(|&j| {
-                let (x, b) = &self.points[j];
-                self.sets.dot_at(b, self.alpha, self.sets.grid.cell(*x))
-            })
-            .collect()
+        // A plain loop, not an iterator's closure: a closure runs in the iterator's `fold`,
+        // which is not inlined here and so is compiled without the instruction set.
+        let mut values = Vec::with_capacity(self.which.len());
+        for &j in self.which {
+            let (x, b) = &self.points[j];
+            values.push(self.sets.dot_at(b, self.alpha, self.sets.grid.cell(*x)));
+        }
+        values
     }
 }
