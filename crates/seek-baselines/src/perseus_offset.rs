@@ -378,8 +378,8 @@ impl OffsetSets {
         motion: Motion,
         candidates: Option<&Candidates>,
     ) -> Vec<f64> {
-        // Every successor's and outcome's weights, then their best alphas in one parallel
-        // pass over the set.
+        // Every successor's and outcome's weights, then their best alphas: in one parallel
+        // pass over the set, or among each successor cell's candidates.
         let successors: Vec<Cell> = motion.successors(self.grid, x).map(|(_, c)| c).collect();
         let mut queries = Vec::with_capacity(successors.len() * self.outcomes);
         for &next in &successors {
