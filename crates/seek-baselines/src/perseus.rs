@@ -234,7 +234,13 @@ impl Solution {
         let outcomes = outcomes as usize;
         let offset = match frame {
             Frame::Cell => None,
-            Frame::Offset => Some(OffsetSets::new(model, state.detection)?),
+            Frame::Offset => {
+                let mut sets = OffsetSets::new(model, state.detection)?;
+                if params.continuations {
+                    sets.keep_plans();
+                }
+                Some(sets)
+            }
         };
         // The offset frame has its own table.
         let tabulated = if offset.is_some() { 0 } else { n };

@@ -62,6 +62,7 @@ use seek_core::{Cell, Grid, Motion};
 
 use crate::PerseusParams;
 use crate::perseus::Backup;
+pub(crate) use plans::Plans;
 use search::Candidates;
 
 /// Relative tolerance of the check that the field's likelihood depends on the offset only.
@@ -108,6 +109,9 @@ pub(crate) struct OffsetSets {
     by_cell: Vec<Vec<usize>>,
     /// Where the last round's stages stand, what a solve of more stages goes on from.
     progress: Progress,
+    /// With `continuations = true`, the plans behind the set, whose closure decisions
+    /// search.
+    plans: Option<Plans>,
 }
 
 /// Where a round's stages stand after its last stage: what a solve of more stages of the
@@ -171,6 +175,7 @@ impl OffsetSets {
             initial: 0,
             by_cell: vec![Vec::new(); grid.len()],
             progress: Progress::default(),
+            plans: None,
         };
         // Every robot cell's likelihood must be the table's, shifted.
         for at in grid.cells() {
@@ -222,6 +227,67 @@ impl OffsetSets {
     /// Alpha vectors in the set.
     pub(crate) fn alpha_count(&self) -> usize {
         self.alphas.len() / self.len
+    }
+
+    /// Records, from here on, how each alpha of the set is made (`continuations = true`),
+    /// so that decisions search the set closed under its plans' continuations.
+    pub(crate) fn keep_plans(&mut self) {
+        self.plans = Some(Plans::new(self.initial, self.outcomes));
+    }
+
+    /// The plans behind the set, where kept.
+    pub(crate) fn plans(&self) -> Option<&Plans> {
+        self.plans.as_ref()
+    }
+
+    /// What decisions search: the set closed under its plans' continuations where the plans
+    /// are kept (every plan node's vector, in node order), else the set.
+    pub(crate) fn decision_set(&self) -> &[f64] {
+        match &self.plans {
+            Some(plans) => plans.vectors(self.len, &self.alphas, |step, children| {
+                self.continue_with(step, children)
+            }),
+            None => &self.alphas,
+        }
+    }
+
+    /// Plans read back for the set (the made plans' steps and continuations, and the node
+    /// of each alpha): kept when they give the set's alphas back to the bit.
+    ///
+    /// # Errors
+    /// Plans out of shape, or the first alpha whose plan's vector is not the alpha.
+    pub(crate) fn restore_plans(
+        &mut self,
+        steps: Vec<(i8, i8)>,
+        next: Vec<u32>,
+        of_set: Vec<u32>,
+    ) -> Result<(), String> {
+        let plans = Plans::from_parts(
+            self.initial,
+            self.outcomes,
+            steps,
+            next,
+            of_set,
+            self.alpha_count(),
+        )?;
+        self.plans = Some(plans);
+        let closed = self.decision_set();
+        let plans = self.plans.as_ref().expect("just set");
+        for (i, &n) in plans.of_set().iter().enumerate() {
+            let node = &closed[n as usize * self.len..(n as usize + 1) * self.len];
+            let alpha = &self.alphas[i * self.len..(i + 1) * self.len];
+            if node
+                .iter()
+                .zip(alpha)
+                .any(|(a, b)| a.to_bits() != b.to_bits())
+            {
+                self.plans = None;
+                return Err(format!(
+                    "its plans do not give its alphas back: alpha {i}'s plan, {n}, is another vector"
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The offset likelihoods, `L(z | d)` at `[z * len + index(d)]`.
@@ -354,7 +420,7 @@ impl OffsetSets {
             Backup::Full => {
                 let queries: Vec<(Cell, &[f64])> =
                     queries.iter().map(|(x, w)| (*x, &w[..])).collect();
-                self.best_of_set(&queries, &self.alphas, 0)
+                self.best_of_set(&queries, self.decision_set(), 0)
             }
             Backup::Cell => queries
                 .iter()
@@ -377,7 +443,7 @@ impl OffsetSets {
         b: &[f64],
         motion: Motion,
         candidates: Option<&Candidates>,
-    ) -> Vec<f64> {
+    ) -> ((isize, isize), Vec<usize>, Vec<f64>) {
         // Every successor's and outcome's weights, then their best alphas: in one parallel
         // pass over the set, or among each successor cell's candidates.
         let successors: Vec<Cell> = motion.successors(self.grid, x).map(|(_, c)| c).collect();
@@ -398,10 +464,21 @@ impl OffsetSets {
             }
         }
         let (_, next, choice) = best.expect("every cell has a successor");
-        let (dx, dy) = (
+        let step = (
             next.x as isize - x.x as isize,
             next.y as isize - x.y as isize,
         );
+        let children: Vec<&[f64]> = choice
+            .iter()
+            .map(|&i| &self.alphas[i * self.len..(i + 1) * self.len])
+            .collect();
+        let alpha = self.continue_with(step, &children);
+        (step, choice, alpha)
+    }
+
+    /// The alpha of the plan "step by `(dx, dy)`, then follow `children[z]` after outcome
+    /// `z`" (module docs).
+    fn continue_with(&self, (dx, dy): (isize, isize), children: &[&[f64]]) -> Vec<f64> {
         let (gw, gh) = (self.grid.width() as isize, self.grid.height() as isize);
         let ow = self.ow as isize;
         let oh = 2 * gh - 1;
@@ -419,8 +496,8 @@ impl OffsetSets {
                 }
                 let from = (sy * ow + sx) as usize;
                 let mut v = 0.0;
-                for (z, &i) in choice.iter().enumerate() {
-                    v += self.likelihood[z * self.len + from] * self.alphas[i * self.len + from];
+                for (z, child) in children.iter().enumerate() {
+                    v += self.likelihood[z * self.len + from] * child[from];
                 }
                 if from == centre {
                     v *= 1.0 - self.detection;
@@ -478,13 +555,14 @@ impl OffsetSets {
             // With `backup = "cell"`, the alphas best at some point of each robot cell.
             let candidates = restrict.then(|| self.pack(self.candidates(points, &bests)));
             let mut set = initial.clone();
+            let mut links = self.plans.as_ref().map(Plans::begin_stage);
             let mut new_bests = vec![(0, f64::INFINITY); points.len()];
             let mut todo: Vec<usize> = (0..points.len()).collect();
             while !todo.is_empty() {
                 let k = todo[rng.random_range(0..todo.len())];
                 let (x, b) = &points[k];
                 let x = self.grid.cell(*x);
-                let mut alpha = self.backup(x, b, motion, candidates.as_ref());
+                let (step, choice, mut alpha) = self.backup(x, b, motion, candidates.as_ref());
                 let at;
                 if self.dot_at(b, &alpha, x) > values[k] {
                     // The backup is worse here than the last stage's best: keep that one
@@ -499,12 +577,18 @@ impl OffsetSets {
                     if i >= self.initial {
                         at = set.len() / self.len;
                         set.extend_from_slice(&alpha);
+                        if let (Some(links), Some(plans)) = (&mut links, &self.plans) {
+                            links.copy(plans, i);
+                        }
                     } else {
                         at = i;
                     }
                 } else {
                     at = set.len() / self.len;
                     set.extend_from_slice(&alpha);
+                    if let (Some(links), Some(plans)) = (&mut links, &self.plans) {
+                        links.made(plans, step, &choice);
+                    }
                 }
                 if restrict {
                     // Only the points still to improve: the others keep the first value
@@ -536,6 +620,9 @@ impl OffsetSets {
                 .map(|(old, new)| old - new)
                 .fold(0.0, f64::max);
             self.alphas = set;
+            if let (Some(links), Some(plans)) = (links, &mut self.plans) {
+                plans.end_stage(links);
+            }
             values = new_values;
             bests = new_bests;
             run += 1;
@@ -661,6 +748,7 @@ fn spiral_alpha(w: usize, h: usize) -> Vec<f64> {
     alpha
 }
 
+mod plans;
 mod search;
 #[cfg(test)]
 mod tests;

@@ -130,6 +130,17 @@ pub struct PerseusParams {
     /// `scenario.detection = 1`); default `"full"`.
     #[serde(skip_serializing_if = "Decision::is_full")]
     pub decision: Decision,
+    /// Whether decisions also search every plan the set's plans continue with (offset
+    /// frame, `decision` `"full"` or `"plan"`); default `false`. The solve then records
+    /// how each alpha was made (its step and, for each outcome, the alpha it continues
+    /// with), and a decision searches the set closed under those continuations: every plan
+    /// in it continues with plans in it, so a decision that takes a plan's first step can
+    /// still follow that plan, and the value expected after a step is at least a step lower
+    /// than before it (walls aside). The solve's alphas are the same either way; the
+    /// closed set is larger (ten to twenty times on the benchmark's grids), and so is a
+    /// decision's cost.
+    #[serde(skip_serializing_if = "is_false")]
+    pub continuations: bool,
     /// Seed of the simulated searches and of Perseus' draws; default `0`.
     pub seed: u64,
     /// Relative tolerance under which two candidates' values tie (the crate's tie rule);
@@ -161,11 +172,17 @@ impl Default for PerseusParams {
             frame: Frame::Cell,
             backup: Backup::Full,
             decision: Decision::Full,
+            continuations: false,
             seed: 0,
             tie_tolerance: DEFAULT_TIE_TOLERANCE,
             solution: None,
         }
     }
+}
+
+/// Whether a flag is off (not written then).
+fn is_false(flag: &bool) -> bool {
+    !flag
 }
 
 /// A solution file's path names a file, and one that does not exist yet a folder that
@@ -209,7 +226,8 @@ impl PerseusParams {
     ///
     /// # Errors
     /// A count out of its range, `exploration` outside `[0, 1]`, a tie tolerance outside
-    /// `[0, 1e-3]`, `backup` or `decision` `"cell"` outside the offset frame, or a
+    /// `[0, 1e-3]`, `backup` or `decision` `"cell"` outside the offset frame, `continuations`
+    /// outside it or with `decision = "cell"`, or a
     /// `solution` that names a folder or a file in a folder that does not exist; the error
     /// names the key and the value.
     pub fn validate(self) -> Result<Perseus, ParamError> {
@@ -236,6 +254,20 @@ impl PerseusParams {
                 "decision",
                 "\"cell\"",
                 "needs frame = \"offset\" (the cell frame's decisions search their cell's set only already)",
+            ));
+        }
+        if self.continuations && self.frame != Frame::Offset {
+            return Err(ParamError::new(
+                "continuations",
+                true,
+                "needs frame = \"offset\" (a cell frame's plans continue in other cells' sets)",
+            ));
+        }
+        if self.continuations && self.decision == Decision::Cell {
+            return Err(ParamError::new(
+                "continuations",
+                true,
+                "needs decision = \"full\" or \"plan\" (decision = \"cell\" searches the solve's points' alphas only)",
             ));
         }
         if let Some(path) = &self.solution {

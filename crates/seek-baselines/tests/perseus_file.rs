@@ -58,6 +58,16 @@ fn offset_frame(solution: Option<&Path>) -> PerseusParams {
     }
 }
 
+/// The offset frame following its best plan over the set closed under its plans'
+/// continuations.
+fn continued(solution: Option<&Path>) -> PerseusParams {
+    PerseusParams {
+        decision: PerseusDecision::Plan,
+        continuations: true,
+        ..offset_frame(solution)
+    }
+}
+
 /// What a policy does on the 5 x 5 search: the solve's figures (as bits), and the decisions
 /// and their values (as bits) along a search in which every measurement after the first
 /// hit is a miss.
@@ -128,7 +138,11 @@ fn a_read_solution_is_the_solved_one_to_the_bit() {
     let m = model(5, 3, 1.0);
     let start = m.grid().center();
     let dir = folder("bits");
-    let frames: [(&str, Params); 2] = [("cell", cell_frame), ("offset", offset_frame)];
+    let frames: [(&str, Params); 3] = [
+        ("cell", cell_frame),
+        ("offset", offset_frame),
+        ("continuations", continued),
+    ];
     for (frame, params) in frames {
         let path = dir.join(format!("{frame}.json"));
         let solved = behaviour(&params(None), &m, start).unwrap();
@@ -249,6 +263,78 @@ fn a_file_of_other_parameters_or_another_scenario_is_refused_by_name() {
         err.contains("version 9") && err.contains("version 2"),
         "{err}"
     );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_plans_behind_a_set_are_kept_checked_and_asked_for_by_name() {
+    let m = model(5, 3, 1.0);
+    let start = m.grid().center();
+    let dir = folder("plans");
+    let with = dir.join("with.json");
+    let without = dir.join("without.json");
+    let plain = |solution: Option<&Path>| PerseusParams {
+        continuations: false,
+        ..continued(solution)
+    };
+    // The same solve; the closed set holds the set, so along the same steps no best
+    // plan's value is above the set's; and a file with the plans serves a policy without
+    // them as its own solve.
+    let closed = behaviour(&continued(Some(&with)), &m, start).unwrap();
+    let alone = behaviour(&plain(None), &m, start).unwrap();
+    assert_eq!(closed.figures, alone.figures, "the solve itself");
+    let value = |v: &Option<u64>| f64::from_bits(v.unwrap());
+    for (k, (c, a)) in closed.values.iter().zip(&alone.values).enumerate() {
+        if closed.steps[..=k] == alone.steps[..=k] {
+            assert!(
+                value(c) <= value(a),
+                "decision {k}: {} > {}",
+                value(c),
+                value(a)
+            );
+        }
+    }
+    assert_eq!(behaviour(&plain(Some(&with)), &m, start).unwrap(), alone);
+    // A file without them is refused by the key that asks for them.
+    behaviour(&plain(Some(&without)), &m, start).unwrap();
+    let err = behaviour(&continued(Some(&without)), &m, start).unwrap_err();
+    assert!(
+        err.contains("solution = ") && err.contains("continuations = true"),
+        "{err}"
+    );
+    // Plans that do not give the set's alphas back are refused, not followed.
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&with).unwrap()).unwrap();
+    let steps = json["sets"]["offset"]["plans"]["steps"].as_str().unwrap();
+    let mut bytes = BASE64.decode(steps).unwrap();
+    let last = bytes.len() - 2;
+    bytes[last] = if bytes[last] == 0 { 1 } else { 0 };
+    bytes[last + 1] = if bytes[last] == 0 { 1 } else { 0 };
+    json["sets"]["offset"]["plans"]["steps"] = BASE64.encode(&bytes).into();
+    std::fs::write(&with, json.to_string()).unwrap();
+    let err = behaviour(&continued(Some(&with)), &m, start).unwrap_err();
+    assert!(err.contains("do not give its alphas back"), "{err}");
+    // Outside the offset frame, or with decisions that search the points' alphas only.
+    for (params, why) in [
+        (
+            PerseusParams {
+                frame: PerseusFrame::Cell,
+                backup: PerseusBackup::Full,
+                ..continued(None)
+            },
+            "frame",
+        ),
+        (
+            PerseusParams {
+                decision: PerseusDecision::Cell,
+                ..continued(None)
+            },
+            "decision",
+        ),
+    ] {
+        let err = params.validate().unwrap_err().to_string();
+        assert!(err.contains("continuations") && err.contains(why), "{err}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -110,7 +110,22 @@ enum Sets {
         /// Where the stages stand (from version 2).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         progress: Option<ProgressFile>,
+        /// The plans behind the set, with `continuations = true`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        plans: Option<PlansFile>,
     },
+}
+
+/// [`Plans`](crate::perseus_offset::Plans) in the file, each list in base64: the made
+/// plans' steps (a signed byte `dx`, then `dy`, per plan), their continuations
+/// (little-endian `u32` node indices, one per outcome per plan) and the node of each alpha
+/// of the set (the same).
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlansFile {
+    steps: String,
+    next: String,
+    of_set: String,
 }
 
 /// [`Progress`] in the file: each point's best alpha (little-endian `u32`s in base64) and
@@ -172,6 +187,7 @@ pub(crate) fn read(
         stages,
         rounds: params.rounds,
         decision: params.decision,
+        continuations: params.continuations,
         tie_tolerance: params.tie_tolerance,
         ..file.params.clone()
     };
@@ -284,6 +300,7 @@ pub(crate) fn read(
                 alphas,
                 by_cell,
                 progress,
+                plans,
             },
             Some(sets),
         ) => {
@@ -293,6 +310,19 @@ pub(crate) fn read(
             };
             sets.restore(doubles(&alphas).map_err(at)?, by_cell, progress)
                 .map_err(at)?;
+            match (params.continuations, plans) {
+                (false, _) => {}
+                (true, None) => {
+                    return Err(at(
+                        "keeps no plans behind its set (it was solved with continuations = false), and this policy has continuations = true (remove the file to solve again, or name another)"
+                            .into(),
+                    ));
+                }
+                (true, Some(plans)) => {
+                    let (steps, next, of_set) = plans_of(&plans).map_err(at)?;
+                    sets.restore_plans(steps, next, of_set).map_err(at)?;
+                }
+            }
         }
         _ => unreachable!("the frame is one of the parameters compared"),
     }
@@ -392,6 +422,52 @@ fn progress_of(file: &ProgressFile, points: usize) -> Result<Progress, String> {
     })
 }
 
+/// The plans' steps, continuations and the set's nodes read from their base64.
+fn plans_of(file: &PlansFile) -> Result<PlanParts, String> {
+    let bytes = |what: &str, text: &str| {
+        BASE64
+            .decode(text)
+            .map_err(|e| format!("its plans' {what} are not base64: {e}"))
+    };
+    let steps = bytes("steps", &file.steps)?;
+    if steps.len() % 2 != 0 {
+        return Err(format!(
+            "its plans' steps are {} bytes, not pairs",
+            steps.len()
+        ));
+    }
+    let indices = |what: &str, text: &str| -> Result<Vec<u32>, String> {
+        let raw = bytes(what, text)?;
+        if raw.len() % 4 != 0 {
+            return Err(format!(
+                "its plans' {what} are {} bytes, not 4-byte indices",
+                raw.len()
+            ));
+        }
+        Ok(raw
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes(c.try_into().expect("chunks of 4")))
+            .collect())
+    };
+    let steps = steps
+        .chunks_exact(2)
+        .map(|p| (i8::from_le_bytes([p[0]]), i8::from_le_bytes([p[1]])))
+        .collect();
+    Ok((
+        steps,
+        indices("continuations", &file.next)?,
+        indices("alphas' nodes", &file.of_set)?,
+    ))
+}
+
+/// The made plans' steps, their continuations and the set's nodes.
+type PlanParts = (Vec<(i8, i8)>, Vec<u32>, Vec<u32>);
+
+/// Indices as little-endian `u32` bytes.
+fn indices_bytes(indices: &[u32]) -> Vec<u8> {
+    indices.iter().flat_map(|i| i.to_le_bytes()).collect()
+}
+
 /// Writes `solution`, solved with `params`, to `path`: to a temporary file beside it, then
 /// renamed over it, so that a reader (another shard of the run) never sees half a file.
 ///
@@ -427,6 +503,17 @@ pub(crate) fn write_later(
         },
         Some(sets) => {
             let (alphas, by_cell, progress) = sets.kept();
+            let plans = sets.plans().map(|plans| PlansFile {
+                steps: BASE64.encode(
+                    plans
+                        .steps()
+                        .iter()
+                        .flat_map(|&(dx, dy)| [dx.to_le_bytes()[0], dy.to_le_bytes()[0]])
+                        .collect::<Vec<u8>>(),
+                ),
+                next: BASE64.encode(indices_bytes(plans.next())),
+                of_set: BASE64.encode(indices_bytes(plans.of_set())),
+            });
             let best: Vec<u8> = progress
                 .bests
                 .iter()
@@ -441,6 +528,7 @@ pub(crate) fn write_later(
                     value: base64(&value),
                     calm: progress.calm,
                 }),
+                plans,
             }
         }
     };
@@ -510,10 +598,10 @@ fn first_difference(
 }
 
 /// The parameters that shape the solve only where the solution guides the searches.
-const GUIDED_ONLY: [&str; 2] = ["decision", "tie_tolerance"];
+const GUIDED_ONLY: [&str; 3] = ["decision", "continuations", "tie_tolerance"];
 
 /// Every parameter that can shape the solve, named, its value as TOML writes it.
-fn shaping(p: &PerseusParams) -> [(&'static str, String); 11] {
+fn shaping(p: &PerseusParams) -> [(&'static str, String); 12] {
     [
         ("episodes", p.episodes.to_string()),
         ("rounds", p.rounds.to_string()),
@@ -525,6 +613,7 @@ fn shaping(p: &PerseusParams) -> [(&'static str, String); 11] {
         ("backup", text(&p.backup)),
         ("seed", p.seed.to_string()),
         ("decision", text(&p.decision)),
+        ("continuations", p.continuations.to_string()),
         ("tie_tolerance", p.tie_tolerance.to_string()),
     ]
 }

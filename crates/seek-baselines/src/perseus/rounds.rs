@@ -269,6 +269,13 @@ mod tests {
         }
     }
 
+    fn offset_continuations(rounds: usize) -> PerseusParams {
+        PerseusParams {
+            continuations: true,
+            ..offset_frame(rounds)
+        }
+    }
+
     fn folder(name: &str) -> PathBuf {
         let dir =
             std::env::temp_dir().join(format!("seek-perseus-rounds-{name}-{}", std::process::id()));
@@ -358,6 +365,7 @@ mod tests {
         for (frame, params) in [
             ("cell", cell_frame as fn(usize) -> PerseusParams),
             ("offset", offset_frame),
+            ("offset-continuations", offset_continuations),
         ] {
             // One round: a file after every stage but the last (the solve's own file
             // follows it), each of the stages run so far.

@@ -62,27 +62,37 @@ impl OffsetSets {
     /// else the best of the plans whose first step does (a plan learned at another cell
     /// may step off the grid here). A plan's first step is the move whose offset the
     /// alpha values least, 1 exactly (the source found there on the first step, detection
-    /// 1; every other move costs at least 2, the first step and one more).
+    /// 1; every other move costs at least 2, the first step and one more). The plans
+    /// searched are the decisions' ([`OffsetSets::decision_set`]).
     pub(crate) fn plan_step(&self, x: Cell, b: &[f64], motion: Motion) -> (Cell, f64) {
-        let (i, value) = self.best_of_set(&[(x, b)], &self.alphas, 0)[0];
-        if let Some(next) = self.first_step(i, motion).apply(self.grid, x) {
+        let set = self.decision_set();
+        let (i, value) = self.best_of_set(&[(x, b)], set, 0)[0];
+        let alpha = |i: usize| &set[i * self.len..(i + 1) * self.len];
+        if let Some(next) = self.first_move(alpha(i), motion).apply(self.grid, x) {
             return (next, value);
         }
-        let legal: Vec<usize> = (0..self.alpha_count())
-            .filter(|&i| self.first_step(i, motion).apply(self.grid, x).is_some())
-            .collect();
-        let (i, value) = self.best_among(b, x, &legal);
-        let next = self
-            .first_step(i, motion)
-            .apply(self.grid, x)
-            .expect("the initial plans step every way");
-        (next, value)
+        let mut best = (None, f64::INFINITY);
+        for i in 0..set.len() / self.len {
+            if let Some(next) = self.first_move(alpha(i), motion).apply(self.grid, x) {
+                let v = self.dot_at(b, alpha(i), x);
+                if v < best.1 {
+                    best = (Some(next), v);
+                }
+            }
+        }
+        let next = best.0.expect("the initial plans step every way");
+        (next, best.1)
     }
 
     /// The first move of alpha `i`'s plan (see [`OffsetSets::plan_step`]).
+    #[cfg(test)]
     pub(super) fn first_step(&self, i: usize, motion: Motion) -> Move {
+        self.first_move(&self.alphas[i * self.len..(i + 1) * self.len], motion)
+    }
+
+    /// The first move of the plan of `alpha` (see [`OffsetSets::plan_step`]).
+    pub(super) fn first_move(&self, alpha: &[f64], motion: Motion) -> Move {
         let (gw, gh) = (self.grid.width() as isize, self.grid.height() as isize);
-        let alpha = &self.alphas[i * self.len..(i + 1) * self.len];
         let at = |m: &Move| {
             let (dx, dy) = (isize::from(m.dx), isize::from(m.dy));
             alpha[((dy + gh - 1) * self.ow as isize + dx + gw - 1) as usize]

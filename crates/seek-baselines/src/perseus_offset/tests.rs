@@ -301,7 +301,7 @@ fn a_plans_first_step_is_the_step_its_backup_took_and_a_decision_keeps_to_the_gr
     for k in 0..60 {
         let x = Cell::new(k % 5, (k / 5 + 2 * k) % 5);
         let b = belief(x);
-        let alpha = sets.backup(x, &b, motion, None);
+        let (_, _, alpha) = sets.backup(x, &b, motion, None);
         let nexts: Vec<Cell> = motion.successors(grid, x).map(|(_, c)| c).collect();
         let q = sets.step_values(&nexts, &b, Backup::Full);
         let best = (0..nexts.len()).fold(0, |i, j| if q[j] < q[i] { j } else { i });
@@ -361,4 +361,169 @@ fn a_plans_first_step_is_the_step_its_backup_took_and_a_decision_keeps_to_the_gr
         }
     }
     assert_eq!(passed_over, 5 * 8, "the west column's decisions");
+}
+
+/// `count` beliefs at cells all over `grid`: every cell but the robot's of positive mass,
+/// drawn from `seed`.
+fn beliefs(grid: Grid, count: usize, seed: u64) -> Vec<(usize, Vec<f64>)> {
+    let mut draw = draws(seed);
+    (0..count)
+        .map(|_| {
+            let x = draw(grid.len() as u64) as usize;
+            // Mass on a few cells or on all, so that some beliefs are sharp.
+            let spread = 1 + draw(grid.len() as u64) as usize;
+            let mut b = vec![0.0; grid.len()];
+            for _ in 0..spread {
+                b[draw(grid.len() as u64) as usize] += draw(1000) + 1.0;
+            }
+            b[x] = 0.0;
+            if b.iter().all(|&v| v == 0.0) {
+                b[(x + 1) % grid.len()] = 1.0;
+            }
+            let sum: f64 = b.iter().sum();
+            (x, b.iter().map(|v| v / sum).collect())
+        })
+        .collect()
+}
+
+/// The offset frame's sets on the isotropic 5 x 5 grid after `stages` stages on `points`,
+/// with the plans kept or not.
+fn solved(points: &[(usize, Vec<f64>)], stages: usize, plans: bool, backup: Backup) -> OffsetSets {
+    let model = isotropic_5x5();
+    let mut sets = OffsetSets::new(&model, 1.0).unwrap();
+    if plans {
+        sets.keep_plans();
+    }
+    let params = PerseusParams {
+        stages,
+        frame: crate::PerseusFrame::Offset,
+        backup,
+        seed: 5,
+        ..PerseusParams::default()
+    };
+    let motion = Motion::new(seek_core::Connectivity::Four, false);
+    let firsts: Vec<usize> = (0..points.len()).collect();
+    sets.solve_round(
+        &params,
+        Stages { round: 0, from: 0 },
+        motion,
+        points,
+        &firsts,
+        |_, _, _| false,
+    );
+    sets
+}
+
+#[test]
+fn keeping_the_plans_changes_no_bit_of_the_solve_and_they_give_every_alpha_back() {
+    let grid = isotropic_5x5().grid();
+    let points = beliefs(grid, 120, 3);
+    for backup in [Backup::Full, Backup::Cell] {
+        let plain = solved(&points, 25, false, backup);
+        let kept = solved(&points, 25, true, backup);
+        let bits = |v: &[f64]| v.iter().map(|a| a.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&plain.alphas), bits(&kept.alphas), "{backup:?}");
+        assert_eq!(plain.progress, kept.progress, "{backup:?}");
+        assert_eq!(plain.by_cell, kept.by_cell, "{backup:?}");
+        let plans = kept.plans().unwrap();
+        let closed = kept.decision_set();
+        let len = kept.len;
+        assert_eq!(closed.len(), plans.node_count() * len);
+        assert!(
+            plans.node_count() > kept.alpha_count(),
+            "{backup:?}: {} nodes for {} alphas: no continuation outside the set",
+            plans.node_count(),
+            kept.alpha_count()
+        );
+        // Every alpha of the set is its plan's vector, recomputed from the plan's step
+        // and continuations, to the bit.
+        for (i, &n) in plans.of_set().iter().enumerate() {
+            let n = n as usize;
+            assert_eq!(
+                bits(&closed[n * len..(n + 1) * len]),
+                bits(&kept.alphas[i * len..(i + 1) * len]),
+                "{backup:?}: alpha {i}"
+            );
+        }
+        // Closed: every continuation is an earlier node of the closed set; and nothing
+        // kept is unreached from the set.
+        let outcomes = kept.outcomes;
+        let mut reached = vec![false; plans.node_count()];
+        reached[..kept.initial].fill(true);
+        for &n in plans.of_set() {
+            reached[n as usize] = true;
+        }
+        for n in (kept.initial..plans.node_count()).rev() {
+            let k = n - kept.initial;
+            for &c in &plans.next()[k * outcomes..(k + 1) * outcomes] {
+                assert!((c as usize) < n, "{backup:?}: node {n} continues with {c}");
+                if reached[n] {
+                    reached[c as usize] = true;
+                }
+            }
+        }
+        assert!(
+            reached.iter().all(|&r| r),
+            "{backup:?}: a node no alpha reaches"
+        );
+    }
+}
+
+/// The beliefs among `tests` where the decision on `sets` breaks the promise of its plan:
+/// the best plan is a backup's (not an initial plan) whose first step stays on the grid,
+/// and the value expected after that step, `Q(x') = 1 + sum_z min_i w_z . alpha_i`, is
+/// above the plan's `b . alpha` (to a relative `1e-12`), which is `1 + sum_z w_z .
+/// alpha_z` over the plan's own continuations. Returns the beliefs checked and those
+/// broken.
+fn broken_promises(sets: &OffsetSets, tests: &[(usize, Vec<f64>)]) -> (usize, usize) {
+    let motion = Motion::new(seek_core::Connectivity::Four, false);
+    let set = sets.decision_set();
+    let (mut checked, mut broken) = (0, 0);
+    for (x, b) in tests {
+        let x = sets.grid.cell(*x);
+        let (i, value) = sets.best_of_set(&[(x, b)], set, 0)[0];
+        if i < sets.initial {
+            // An initial plan, whose continuations (walk to an odd offset, or go on with
+            // the spiral from its middle) no set holds.
+            continue;
+        }
+        let Some(next) = sets
+            .first_move(&set[i * sets.len..(i + 1) * sets.len], motion)
+            .apply(sets.grid, x)
+        else {
+            continue;
+        };
+        assert_eq!(sets.plan_step(x, b, motion), (next, value));
+        checked += 1;
+        let after = sets.step_values(&[next], b, Backup::Full)[0];
+        if after > value * (1.0 + 1e-12) {
+            broken += 1;
+        }
+    }
+    (checked, broken)
+}
+
+#[test]
+fn on_the_closed_set_a_decision_keeps_its_plans_promise_and_on_the_set_alone_it_does_not() {
+    let grid = isotropic_5x5().grid();
+    let points = beliefs(grid, 120, 3);
+    let tests = beliefs(grid, 3000, 17);
+    let kept = solved(&points, 25, true, Backup::Cell);
+    let (checked, broken) = broken_promises(&kept, &tests);
+    assert!(
+        checked > 2000,
+        "{checked} beliefs whose best plan stays on the grid"
+    );
+    assert_eq!(
+        broken, 0,
+        "{broken} of {checked} promises broken on the closed set"
+    );
+    // The same solve without its continuations: the decisions of the set alone break
+    // their plans' promises at some beliefs (what the closure mends).
+    let plain = solved(&points, 25, false, Backup::Cell);
+    let (checked, broken) = broken_promises(&plain, &tests);
+    assert!(
+        broken * 20 > checked,
+        "only {broken} of {checked} promises broken on the set alone"
+    );
 }
