@@ -1,8 +1,10 @@
 //! One Perseus decision in the offset frame on OTTO's isotropic-19 case, five steps into an
 //! episode, with the whole solved set searched (`decision = "full"`) and with each
 //! successor's plans searched among the alphas best at its cell's points (`decision =
-//! "cell"`), and the first step of the best plan (`decision = "plan"`). The solve (one round of 200 simulated searches, 40 restricted stages: a
-//! smaller set than the results' 150 stages of 1,000) runs before the timing. Results are in
+//! "cell"`), and the first step of the best plan (`decision = "plan"`); the first and the
+//! last again over the set closed under its plans' continuations (`continuations = true`).
+//! The solve (one round of 200 simulated searches, 40 restricted stages: a smaller set than
+//! the results' 150 stages of 1,000) runs before the timing. Results are in
 //! `docs/performance.md`.
 
 use std::hint::black_box;
@@ -42,10 +44,12 @@ fn perseus_decision(c: &mut Criterion) {
         pi.update(&model, robot, z).unwrap();
     }
     let mut group = c.benchmark_group("perseus-decision/isotropic-19");
-    for (name, decision) in [
-        ("full", PerseusDecision::Full),
-        ("cell", PerseusDecision::Cell),
-        ("plan", PerseusDecision::Plan),
+    for (name, decision, continuations) in [
+        ("full", PerseusDecision::Full, false),
+        ("cell", PerseusDecision::Cell, false),
+        ("plan", PerseusDecision::Plan, false),
+        ("full-continuations", PerseusDecision::Full, true),
+        ("plan-continuations", PerseusDecision::Plan, true),
     ] {
         let policy = PerseusParams {
             episodes: 200,
@@ -55,6 +59,7 @@ fn perseus_decision(c: &mut Criterion) {
             frame: PerseusFrame::Offset,
             backup: PerseusBackup::Cell,
             decision,
+            continuations,
             ..PerseusParams::default()
         }
         .validate()

@@ -76,6 +76,19 @@ impl SolveLog {
         self.say(line);
     }
 
+    /// With `continuations = true`: the `plans` a decision searches, the set's `alphas`
+    /// with every plan they continue with (said after [`SolveLog::done`], when it says).
+    pub(crate) fn continued(&mut self, plans: usize, alphas: usize) {
+        if self.started.elapsed() < self.every {
+            return;
+        }
+        let line = format!(
+            "perseus: with their continuations, {plans} plans for the decisions ({:.1} times the {alphas} alpha vectors)",
+            plans as f64 / alphas.max(1) as f64
+        );
+        self.say(line);
+    }
+
     fn say(&mut self, line: String) {
         match &mut self.kept {
             Some(lines) => lines.push(line),
@@ -134,12 +147,25 @@ mod tests {
     }
 
     #[test]
+    fn a_solve_with_its_continuations_says_how_many_plans_its_decisions_search() {
+        let mut log = SolveLog::every(Duration::ZERO, 1, 60, true);
+        log.done(60, 4704, 12144, 12.163);
+        log.continued(52481, 4704);
+        let lines = log.kept.expect("kept");
+        assert_eq!(
+            lines[1],
+            "perseus: with their continuations, 52481 plans for the decisions (11.2 times the 4704 alpha vectors)"
+        );
+    }
+
+    #[test]
     fn a_solve_shorter_than_the_wait_says_nothing() {
         let mut log = SolveLog::every(Duration::from_secs(3600), 1, 60, true);
         for stage in 0..60 {
             log.stage(0, stage, 10 + stage, 12.0);
         }
         log.done(60, 70, 1000, 12.0);
+        log.continued(700, 70);
         assert_eq!(log.kept, Some(Vec::new()));
     }
 

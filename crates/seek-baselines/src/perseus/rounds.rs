@@ -210,6 +210,9 @@ impl Solution {
             solution.belief_points,
             solution.start_value,
         );
+        if let Some(plans) = solution.offset.as_ref().and_then(|sets| sets.plans()) {
+            log.continued(plans.node_count(), solution.alpha_count());
+        }
         Ok(solution)
     }
 
