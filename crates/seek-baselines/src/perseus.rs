@@ -62,6 +62,11 @@
 //! robot's cell. The step is read from the alpha: with detection 1 a plan costs exactly 1
 //! at the cell it steps to (found there) and at least 2 at every other successor, so the
 //! rule needs `scenario.detection = 1` and refuses any other before the solve.
+//!
+//! With `continuations = true` (offset frame, `decision` `"full"` or `"plan"`) the solve
+//! also records how each alpha was made, and a decision searches the set closed under its
+//! plans' continuations (`perseus_offset/plans.rs`), so that a plan taken still has its
+//! continuations after the step; the solve itself is the same to the bit.
 
 use std::sync::{Arc, OnceLock};
 

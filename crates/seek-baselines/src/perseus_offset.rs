@@ -52,7 +52,9 @@
 //! set's size. With `decision = "cell"` it searches, for a successor `x'`, the alphas best
 //! at the last stage's points whose robot stands at `x'` (the whole set where none does):
 //! the points per cell instead of the set's size, and, where a successor's belief is one of
-//! the points there, the plan the whole set would pick.
+//! the points there, the plan the whole set would pick. With `continuations = true` a
+//! decision searches instead every plan the set's plans continue with, recomputed from the
+//! links the solve records (`plans.rs`).
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
