@@ -527,3 +527,33 @@ fn on_the_closed_set_a_decision_keeps_its_plans_promise_and_on_the_set_alone_it_
         "only {broken} of {checked} promises broken on the set alone"
     );
 }
+
+#[test]
+fn plans_out_of_shape_are_refused_with_what_is_wrong() {
+    // Two initial plans, two outcomes; plan 2 continues with 0 and 1, plan 3 with 2 and 0.
+    let good = || (vec![(1, 0), (0, -1)], vec![0, 1, 2, 0], vec![0, 1, 3]);
+    let (steps, next, of_set) = good();
+    let plans = Plans::from_parts(2, 2, steps, next, of_set, 3).unwrap();
+    assert_eq!(plans.node_count(), 4);
+    let refused = |(steps, next, of_set): (Vec<(i8, i8)>, Vec<u32>, Vec<u32>), alphas| {
+        Plans::from_parts(2, 2, steps, next, of_set, alphas).unwrap_err()
+    };
+    let (steps, _, of_set) = good();
+    let err = refused((steps, vec![0, 1, 2], of_set), 3);
+    assert!(err.contains("3 continuations for 2 made plans"), "{err}");
+    let (steps, _, of_set) = good();
+    let err = refused((steps, vec![0, 1, 3, 0], of_set), 3);
+    assert!(
+        err.contains("plan 3 continues with a plan not made before it"),
+        "{err}"
+    );
+    let (_, next, of_set) = good();
+    let err = refused((vec![(1, 0), (2, 0)], next, of_set), 3);
+    assert!(err.contains("the step (2, 0)"), "{err}");
+    let (steps, next, _) = good();
+    let err = refused((steps, next, vec![0, 1, 4]), 3);
+    assert!(err.contains("among 4"), "{err}");
+    let (steps, next, of_set) = good();
+    let err = refused((steps, next, of_set), 4);
+    assert!(err.contains("the set has 4 alphas"), "{err}");
+}
