@@ -26,6 +26,8 @@
 
 use std::sync::OnceLock;
 
+use super::OffsetSets;
+
 /// The plan nodes reached from the set, and the node of each of its alphas.
 #[derive(Debug, Clone)]
 pub(crate) struct Plans {
@@ -278,5 +280,69 @@ impl StageLinks {
         self.made
             .push((step, choice.iter().map(|&i| old.of_set[i]).collect()));
         self.of_set.push(u32::MAX - k);
+    }
+}
+
+/// The plans behind an offset frame's set, and the decisions' set they close.
+impl OffsetSets {
+    /// Records, from here on, how each alpha of the set is made (`continuations = true`),
+    /// so that decisions search the set closed under its plans' continuations.
+    pub(crate) fn keep_plans(&mut self) {
+        self.plans = Some(Plans::new(self.initial, self.outcomes));
+    }
+
+    /// The plans behind the set, where kept.
+    pub(crate) fn plans(&self) -> Option<&Plans> {
+        self.plans.as_ref()
+    }
+
+    /// What decisions search: the set closed under its plans' continuations where the plans
+    /// are kept (every plan node's vector, in node order), else the set.
+    pub(crate) fn decision_set(&self) -> &[f64] {
+        match &self.plans {
+            Some(plans) => plans.vectors(self.len, &self.alphas, |step, children| {
+                self.continue_with(step, children)
+            }),
+            None => &self.alphas,
+        }
+    }
+
+    /// Plans read back for the set (the made plans' steps and continuations, and the node
+    /// of each alpha): kept when they give the set's alphas back to the bit.
+    ///
+    /// # Errors
+    /// Plans out of shape, or the first alpha whose plan's vector is not the alpha.
+    pub(crate) fn restore_plans(
+        &mut self,
+        steps: Vec<(i8, i8)>,
+        next: Vec<u32>,
+        of_set: Vec<u32>,
+    ) -> Result<(), String> {
+        let plans = Plans::from_parts(
+            self.initial,
+            self.outcomes,
+            steps,
+            next,
+            of_set,
+            self.alpha_count(),
+        )?;
+        self.plans = Some(plans);
+        let closed = self.decision_set();
+        let plans = self.plans.as_ref().expect("just set");
+        for (i, &n) in plans.of_set().iter().enumerate() {
+            let node = &closed[n as usize * self.len..(n as usize + 1) * self.len];
+            let alpha = &self.alphas[i * self.len..(i + 1) * self.len];
+            if node
+                .iter()
+                .zip(alpha)
+                .any(|(a, b)| a.to_bits() != b.to_bits())
+            {
+                self.plans = None;
+                return Err(format!(
+                    "its plans do not give its alphas back: alpha {i}'s plan, {n}, is another vector"
+                ));
+            }
+        }
+        Ok(())
     }
 }
