@@ -136,7 +136,7 @@ pub struct PerseusParams {
     /// with), and a decision searches the set closed under those continuations: every plan
     /// in it continues with plans in it, so a decision that takes a plan's first step can
     /// still follow that plan, and the value expected after a step is at least a step lower
-    /// than before it (walls aside). The solve's alphas are the same either way; the
+    /// than before it (the walls and the initial plans aside). The solve's alphas are the same either way; the
     /// closed set is larger (ten to twenty times on the benchmark's grids), and so is a
     /// decision's cost.
     #[serde(skip_serializing_if = "is_false")]
@@ -226,10 +226,10 @@ impl PerseusParams {
     ///
     /// # Errors
     /// A count out of its range, `exploration` outside `[0, 1]`, a tie tolerance outside
-    /// `[0, 1e-3]`, `backup` or `decision` `"cell"` outside the offset frame, `continuations`
-    /// outside it or with `decision = "cell"`, or a
-    /// `solution` that names a folder or a file in a folder that does not exist; the error
-    /// names the key and the value.
+    /// `[0, 1e-3]`, `backup` or `decision` `"cell"` outside the offset frame,
+    /// `continuations` outside it or with `decision = "cell"`, or a `solution` that names
+    /// a folder or a file in a folder that does not exist; the error names the key and the
+    /// value.
     pub fn validate(self) -> Result<Perseus, ParamError> {
         in_range("episodes", self.episodes, 1, 100_000)?;
         in_range("rounds", self.rounds, 1, 20)?;
