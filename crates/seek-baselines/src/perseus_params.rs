@@ -137,8 +137,8 @@ pub struct PerseusParams {
     /// in it continues with plans in it, so a decision that takes a plan's first step can
     /// still follow that plan, and the value expected after a step is at least a step lower
     /// than before it (the walls and the initial plans aside). The solve's alphas are the same either way; the
-    /// closed set is larger (ten to twenty times on the benchmark's grids), and so is a
-    /// decision's cost.
+    /// closed set is larger (11 and 19 times the set on the 9 x 9 and isotropic-19
+    /// searches of `docs/results/isotropic.md`), and so is a decision's cost.
     #[serde(skip_serializing_if = "is_false")]
     pub continuations: bool,
     /// Seed of the simulated searches and of Perseus' draws; default `0`.

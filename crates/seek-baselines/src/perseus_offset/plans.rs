@@ -18,7 +18,7 @@
 //! the walls (a continuation whose first step would leave the grid from where the robot
 //! stands is passed over, `plan_step`), and the initial plans, "walk to an offset, then
 //! spiral", whose continuations (walk to an odd offset, or spiral on from the middle) are
-//! not plans of the set; a solve's backups displace them wherever its points reach.
+//! not plans of the set.
 //!
 //! After every stage the nodes no alpha of the set reaches are dropped, the others keeping
 //! their order (creation order, children first), so the closure and its order do not
