@@ -29,7 +29,7 @@ use std::sync::OnceLock;
 use super::OffsetSets;
 
 /// The plan nodes reached from the set, and the node of each of its alphas.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(crate) struct Plans {
     /// The initial plans: nodes `0..initial`.
     initial: usize,
@@ -54,24 +54,6 @@ pub(crate) struct StageLinks {
     of_set: Vec<u32>,
     /// The stage's backups: step and the old nodes continued with.
     made: Vec<((i8, i8), Vec<u32>)>,
-}
-
-impl PartialEq for Plans {
-    fn eq(&self, other: &Self) -> bool {
-        (
-            self.initial,
-            self.outcomes,
-            &self.steps,
-            &self.next,
-            &self.of_set,
-        ) == (
-            other.initial,
-            other.outcomes,
-            &other.steps,
-            &other.next,
-            &other.of_set,
-        )
-    }
 }
 
 impl Plans {
